@@ -1,0 +1,22 @@
+//! The controller: a hard-periodic loop that reads the newest sensor frame, runs the control
+//! law against the reference, publishes a command, and records timing, all without allocating,
+//! locking or writing files on the loop path. Laws, trajectories and estimators are plain
+//! library code with a `step`, shared with the offline simulator.
+
+pub mod alloc_guard;
+pub mod cycle;
+pub mod error;
+pub mod joint_reference;
+pub mod laws;
+pub mod report;
+pub mod runtime;
+pub mod safety;
+pub mod telemetry;
+pub mod timing;
+pub mod tracking;
+pub mod trajectory;
+pub mod velocity;
+
+pub use cycle::{ControllerCycle, CycleOutput};
+pub use error::ControllerError;
+pub use report::ControllerReport;

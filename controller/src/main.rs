@@ -1,0 +1,62 @@
+//! `controller`: the real-time control daemon of one arm.
+
+use clap::Parser;
+use controller::alloc_guard::CountingAllocator;
+use controller::runtime::run_controller;
+use controller::ControllerError;
+use scenarios::Scenario;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+#[global_allocator]
+static ALLOCATOR: CountingAllocator = CountingAllocator;
+
+#[derive(Parser)]
+#[command(name = "controller", version, about = "Hard-periodic controller of a 2-DOF arm over iceoryx2")]
+struct Cli {
+    /// Scenario file (default: the built-in default scenario).
+    #[arg(long)]
+    scenario: Option<PathBuf>,
+    /// Run folder for telemetry.csv and controller-report.json.
+    #[arg(long)]
+    out: Option<PathBuf>,
+}
+
+fn run(cli: Cli) -> Result<bool, ControllerError> {
+    let (scenario, file) = match &cli.scenario {
+        Some(p) => (Scenario::load(p)?, p.display().to_string()),
+        None => (
+            Scenario::builtin(scenarios::DEFAULT_SCENARIO)?,
+            format!("builtin:{}", scenarios::DEFAULT_SCENARIO),
+        ),
+    };
+    let stop = armloop_rt::install_termination_flag()?;
+    let report = run_controller(&scenario, &file, cli.out.as_deref(), &stop)?;
+    if let Some(dir) = &cli.out {
+        let path = dir.join("controller-report.json");
+        let text = serde_json::to_string_pretty(&report).map_err(|e| ControllerError::Output {
+            file: path.display().to_string(),
+            reason: e.to_string(),
+        })?;
+        std::fs::write(&path, text).map_err(|e| ControllerError::Output {
+            file: path.display().to_string(),
+            reason: e.to_string(),
+        })?;
+    }
+    if let Some(fault) = &report.safety.fault {
+        eprintln!("controller: run ended on a latched safety fault: {fault}");
+        return Ok(false);
+    }
+    Ok(true)
+}
+
+fn main() -> ExitCode {
+    match run(Cli::parse()) {
+        Ok(true) => ExitCode::SUCCESS,
+        Ok(false) => ExitCode::from(3),
+        Err(e) => {
+            eprintln!("controller: error: {e}");
+            ExitCode::from(2)
+        }
+    }
+}

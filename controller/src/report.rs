@@ -1,0 +1,65 @@
+//! `controller-report.json`: what one controller run did, measured.
+
+use crate::timing::TimingSummary;
+use crate::tracking::TrackingSummary;
+use armloop_rt::{EventRecord, HostFacts, RtReport};
+use serde::{Deserialize, Serialize};
+
+/// Channel counts seen by the controller.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct IpcSummary {
+    /// New sensor frames used.
+    pub sensor_frames: u64,
+    /// Commands published.
+    pub command_frames: u64,
+    /// Gaps in the sensor sequence numbers.
+    pub sensor_frames_lost: u64,
+    /// Gaps in the command sequence numbers, as the plant reported them.
+    pub command_frames_lost: u64,
+    /// Sensor frames rejected by validation.
+    pub invalid_frames: u64,
+    /// Cycles that ran on a frame already used (no new one had arrived).
+    pub held_cycles: u64,
+    /// Telemetry rows written to telemetry.csv.
+    pub telemetry_rows: u64,
+    /// Telemetry frames that found the ring full (lost).
+    pub telemetry_dropped: u64,
+}
+
+/// Real-time facts of the run.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct RtSummary {
+    #[serde(flatten)]
+    pub obtained: RtReport,
+    /// Heap allocations made by the loop thread after start-up (must be 0).
+    pub allocations_in_loop: u64,
+    pub host: HostFacts,
+}
+
+/// Safety part.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct SafetySummary {
+    pub events: Vec<EventRecord>,
+    pub events_dropped: u64,
+    /// The latched fault, if the run ended on one.
+    pub fault: Option<String>,
+}
+
+/// The whole controller report.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct ControllerReport {
+    pub source: String,
+    pub scenario: String,
+    pub law: String,
+    pub velocity_estimator: String,
+    pub period_us: u64,
+    pub cycles: u64,
+    pub duration_s: f64,
+    /// "completed", "terminated" (signal), "fault".
+    pub end_reason: String,
+    pub tracking: TrackingSummary,
+    pub timing: TimingSummary,
+    pub ipc: IpcSummary,
+    pub rt: RtSummary,
+    pub safety: SafetySummary,
+}

@@ -1,0 +1,286 @@
+//! The controller daemon's loop: channels, real-time set-up, the absolute-time schedule, and
+//! the per-cycle sequence read newest sensor → cycle → publish command → record.
+
+use crate::alloc_guard::{rt_allocations, RtSection};
+use crate::cycle::ControllerCycle;
+use crate::error::ControllerError;
+use crate::joint_reference::joint_reference;
+use crate::report::{ControllerReport, IpcSummary, RtSummary, SafetySummary};
+use crate::telemetry;
+use crate::timing::ControllerTiming;
+use armloop_rt::{
+    apply_rt_setup, Clock, EventLog, HostFacts, MonotonicClock, TerminationFlag, Ticker,
+};
+use ipc_types::{
+    command_flags, create_node, open_service, service_name, CommandFrame, IpcError, SensorFrame,
+    ServiceKind, TelemetryFrame,
+};
+use scenarios::Scenario;
+use std::path::Path;
+
+/// Cycles of BRAKE commands sent after the last cycle, so the plant holds before we go.
+const STOP_CYCLES: u64 = 5;
+
+/// Checks before anything starts that the law can be built and the whole reference is
+/// reachable on the law's elbow branch.
+pub fn check_scenario(s: &Scenario, file: &str) -> Result<ControllerCycle, ControllerError> {
+    let cycle = ControllerCycle::from_scenario(s).ok_or_else(|| {
+        ControllerError::Scenario(scenarios::ScenarioError::Invalid {
+            file: file.to_string(),
+            field: "controller".to_string(),
+            value: format!("{:?}", s.controller.law),
+            allowed: "the law's settings table is missing".to_string(),
+        })
+    })?;
+    let arm = arm_model::Arm::new(&s.arm);
+    let elbow = s
+        .controller
+        .method1
+        .as_ref()
+        .map(|m| m.elbow)
+        .unwrap_or(arm_model::Elbow::Positive);
+    let duration = run_duration_s(s, &cycle);
+    let steps = (duration / 1e-3).ceil() as u64;
+    for k in 0..=steps {
+        let t = (k as f64 * 1e-3).min(duration);
+        let r = cycle.trajectory().sample(t);
+        if let Err(e) = joint_reference(&arm, &r, elbow) {
+            return Err(ControllerError::Unreachable {
+                file: file.to_string(),
+                t_s: t,
+                x: r.p[0],
+                y: r.p[1],
+                reason: e.to_string(),
+            });
+        }
+    }
+    Ok(cycle)
+}
+
+/// The run length: the scenario's `duration_s`, or one whole trajectory.
+pub fn run_duration_s(s: &Scenario, cycle: &ControllerCycle) -> f64 {
+    s.timing
+        .duration_s
+        .unwrap_or_else(|| cycle.trajectory().duration_s())
+}
+
+fn publisher_refused(service: String, reason: String) -> IpcError {
+    let reason = if reason.contains("ExceedsMaxSupportedPublishers") {
+        format!("another controller already commands this arm ({reason}); stop it first or use another arm_name")
+    } else {
+        reason
+    };
+    IpcError::PublisherCreate { service, reason }
+}
+
+/// Runs the controller daemon for `scenario` until its duration ran, a fault latched, or
+/// `stop` was raised. Writes `telemetry.csv` into `out` (if given) and returns the report.
+pub fn run_controller(
+    scenario: &Scenario,
+    file: &str,
+    out: Option<&Path>,
+    stop: &TerminationFlag,
+) -> Result<ControllerReport, ControllerError> {
+    let mut cycle = check_scenario(scenario, file)?;
+    let period_ns = scenario.timing.period_ns();
+    let duration_s = run_duration_s(scenario, &cycle);
+    let total_cycles = (duration_s * 1e9 / period_ns as f64).round() as u64;
+    let arm = &scenario.arm_name;
+
+    let node = create_node("controller", arm)?;
+    let sensor_service = open_service::<SensorFrame>(&node, arm)?;
+    let command_service = open_service::<CommandFrame>(&node, arm)?;
+    let telemetry_service = open_service::<TelemetryFrame>(&node, arm)?;
+    let commands = command_service
+        .publisher_builder()
+        .create()
+        .map_err(|e| publisher_refused(service_name(arm, ServiceKind::Command), e.to_string()))?;
+    let sensors = sensor_service
+        .subscriber_builder()
+        .create()
+        .map_err(|e| IpcError::SubscriberCreate {
+            service: service_name(arm, ServiceKind::Sensor),
+            reason: e.to_string(),
+        })?;
+    // Telemetry is lossy and optional: a refused publisher (a second recorder) is not fatal.
+    let telemetry_pub = telemetry_service.publisher_builder().create().ok();
+
+    let (mut sink, writer) = telemetry::start(out).map_err(|e| ControllerError::Output {
+        file: out
+            .map(|d| d.join("telemetry.csv").display().to_string())
+            .unwrap_or_default(),
+        reason: e.to_string(),
+    })?;
+    let mut timing = ControllerTiming::new(scenario.timing.deadline_budget_ns())?;
+    let mut events = EventLog::with_capacity(4096);
+    let mut clock = MonotonicClock;
+
+    // Wait (not real-time yet) for the plant's first frame, then align our releases to its ticks.
+    let wait_start = clock.now_ns();
+    let timeout_ns = (scenario.timing.start_timeout_s * 1e9) as u64;
+    let first = loop {
+        if stop.is_raised() {
+            break None;
+        }
+        let mut newest = None;
+        while let Ok(Some(s)) = sensors.receive() {
+            newest = Some(*s.payload());
+        }
+        if newest.is_some() {
+            break newest;
+        }
+        if clock.now_ns() - wait_start > timeout_ns {
+            let _ = writer.finish(sink);
+            return Err(ControllerError::NoPlant {
+                service: service_name(arm, ServiceKind::Sensor),
+                timeout_s: scenario.timing.start_timeout_s,
+            });
+        }
+        std::thread::sleep(std::time::Duration::from_millis(1));
+    };
+    let (_rt_guard, rt) = apply_rt_setup("controller", &scenario.rt.controller);
+    let host = HostFacts::read();
+    let phase_ns = (scenario.timing.controller_phase * period_ns as f64) as u64;
+    let now = clock.now_ns();
+    let anchor = first.map(|f| f.header.sample_time_ns).unwrap_or(now) + phase_ns;
+    let t0 = anchor + (now.saturating_sub(anchor) / period_ns + 2) * period_ns;
+    let mut ticker = Ticker::new(t0, period_ns)?;
+
+    let mut pending = first;
+    let mut sequence = 0u64;
+    let mut cycles = 0u64;
+    let mut sensor_frames = 0u64;
+    let mut command_frames_lost = 0u64;
+    let allocations_before = rt_allocations();
+    let end_reason = {
+        let _rt = RtSection::enter();
+        loop {
+            if stop.is_raised() {
+                break "terminated";
+            }
+            let Some(release) = ticker.wait_next(&mut clock) else {
+                continue;
+            };
+            if release.index >= total_cycles {
+                break "completed";
+            }
+            // 1. The newest sensor frame (older ones queued behind it are superseded).
+            let mut newest = pending.take();
+            while let Ok(Some(s)) = sensors.receive() {
+                newest = Some(*s.payload());
+            }
+            let read_ns = clock.now_ns();
+            // 2. Safety, law.
+            let t_s = (release.release_ns - t0) as f64 * 1e-9;
+            let out = cycle.step(t_s, read_ns, newest.as_ref(), &mut events);
+            // 3. Publish the command.
+            sequence += 1;
+            let mut cmd = CommandFrame::zeroed();
+            cmd.header.sequence = sequence;
+            cmd.header.sample_time_ns = release.woke_ns;
+            cmd.header.echo_sequence = out.sensor_sequence;
+            cmd.header.echo_sample_time_ns = out.sensor_sample_ns;
+            cmd.flags = out.flags;
+            cmd.tau = [out.tau[0], out.tau[1]];
+            cmd.header.publish_time_ns = clock.now_ns();
+            let _ = commands.send_copy(cmd);
+            let published_ns = clock.now_ns();
+            // 4. Record.
+            cycles += 1;
+            timing.record_cycle(&release, published_ns);
+            if out.fresh {
+                sensor_frames += 1;
+                timing.record_sensor(out.sensor_sample_ns, read_ns, published_ns, out.round_trip_ns);
+            }
+            if let Some(f) = newest.as_ref() {
+                command_frames_lost = f.command_frames_lost;
+            }
+            let mut tf = TelemetryFrame::zeroed();
+            tf.header.sequence = sequence;
+            tf.header.sample_time_ns = release.woke_ns;
+            tf.header.echo_sequence = out.sensor_sequence;
+            tf.header.echo_sample_time_ns = out.sensor_sample_ns;
+            tf.header.publish_time_ns = published_ns;
+            tf.cycle = release.index;
+            tf.release_ns = release.release_ns;
+            tf.wakeup_latency_ns = release.wakeup_latency_ns();
+            tf.execution_ns = published_ns.saturating_sub(release.woke_ns);
+            tf.sensor_to_command_ns = published_ns.saturating_sub(out.sensor_sample_ns);
+            tf.round_trip_ns = out.round_trip_ns;
+            tf.t_s = t_s;
+            tf.q = [out.q[0], out.q[1]];
+            tf.dq = [out.dq[0], out.dq[1]];
+            tf.q_ref = [out.q_ref[0], out.q_ref[1]];
+            tf.x = [out.x[0], out.x[1]];
+            tf.x_ref = [out.x_ref[0], out.x_ref[1]];
+            tf.tau = [out.tau[0], out.tau[1]];
+            tf.sensor_sequence = out.sensor_sequence;
+            tf.sensor_status = out.sensor_status;
+            tf.command_flags = out.flags;
+            sink.push(tf);
+            if let Some(p) = telemetry_pub.as_ref() {
+                let _ = p.send_copy(tf);
+            }
+            if cycle.fault().is_some() {
+                break "fault";
+            }
+        }
+    };
+    let allocations_in_loop = rt_allocations() - allocations_before;
+
+    // Leave the arm braked: a few BRAKE commands on the schedule, then go.
+    for _ in 0..STOP_CYCLES {
+        if ticker.wait_next(&mut clock).is_none() {
+            continue;
+        }
+        sequence += 1;
+        let mut cmd = CommandFrame::zeroed();
+        cmd.header.sequence = sequence;
+        cmd.flags = command_flags::BRAKE;
+        let now = clock.now_ns();
+        cmd.header.sample_time_ns = now;
+        cmd.header.publish_time_ns = now;
+        let _ = commands.send_copy(cmd);
+    }
+
+    let telemetry_dropped = sink.dropped;
+    let written = writer.finish(sink).map_err(|e| ControllerError::Output {
+        file: out
+            .map(|d| d.join("telemetry.csv").display().to_string())
+            .unwrap_or_default(),
+        reason: e.to_string(),
+    })?;
+    let wd = cycle.watchdog();
+    Ok(ControllerReport {
+        source: "controller".to_string(),
+        scenario: scenario.name.clone(),
+        law: cycle.law_name().to_string(),
+        velocity_estimator: cycle.estimator_name(),
+        period_us: scenario.timing.period_us,
+        cycles,
+        duration_s,
+        end_reason: end_reason.to_string(),
+        tracking: written.tracking,
+        timing: timing.summary(ticker.skipped_total()),
+        ipc: IpcSummary {
+            sensor_frames,
+            command_frames: sequence,
+            sensor_frames_lost: wd.frames_lost,
+            command_frames_lost,
+            invalid_frames: wd.invalid_frames,
+            held_cycles: wd.held_cycles,
+            telemetry_rows: written.rows,
+            telemetry_dropped,
+        },
+        rt: RtSummary {
+            obtained: rt,
+            allocations_in_loop,
+            host,
+        },
+        safety: SafetySummary {
+            events: events.records(),
+            events_dropped: events.dropped(),
+            fault: cycle.fault().map(str::to_string),
+        },
+    })
+}

@@ -1,0 +1,155 @@
+//! The controller-side watchdog every law passes through: stale, missing and invalid sensor
+//! frames. A fault latches: the cycle commands a brake until the process is restarted.
+//! (Issue 5 extends this with the dead-man's handle, force, deadline and limit checks.)
+
+use armloop_rt::{Event, EventLog};
+use ipc_types::SensorFrame;
+
+/// What the watchdog found this cycle.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SensorVerdict {
+    /// A new valid frame: use it.
+    Fresh,
+    /// No new frame this cycle, still within tolerance: hold the last one.
+    Held,
+    /// Latched fault: brake.
+    Fault,
+}
+
+/// Watches the sensor channel.
+#[derive(Debug, Clone)]
+pub struct SensorWatchdog {
+    stale_limit_cycles: u32,
+    invalid_limit: u32,
+    last_sequence: u64,
+    cycles_without_new: u32,
+    invalid_in_a_row: u32,
+    fault: Option<&'static str>,
+    /// Frames missing from the sequence.
+    pub frames_lost: u64,
+    /// Frames rejected by validation.
+    pub invalid_frames: u64,
+    /// Cycles that ran on a held (not new) frame.
+    pub held_cycles: u64,
+}
+
+const SOURCE: &str = "controller";
+
+impl SensorWatchdog {
+    /// Faults after `stale_limit_cycles` cycles without a new sequence number, or after
+    /// `invalid_limit` invalid frames in a row.
+    pub fn new(stale_limit_cycles: u32, invalid_limit: u32) -> Self {
+        Self {
+            stale_limit_cycles: stale_limit_cycles.max(1),
+            invalid_limit: invalid_limit.max(1),
+            last_sequence: 0,
+            cycles_without_new: 0,
+            invalid_in_a_row: 0,
+            fault: None,
+            frames_lost: 0,
+            invalid_frames: 0,
+            held_cycles: 0,
+        }
+    }
+
+    /// The latched fault's kind, if any.
+    pub fn fault(&self) -> Option<&'static str> {
+        self.fault
+    }
+
+    /// Sequence number of the newest accepted frame.
+    pub fn last_sequence(&self) -> u64 {
+        self.last_sequence
+    }
+
+    fn latch(&mut self, kind: &'static str, reason: &'static str, value: f64, t_ns: u64, events: &mut EventLog) {
+        if self.fault.is_none() {
+            self.fault = Some(kind);
+            events.push(Event {
+                t_ns,
+                source: SOURCE,
+                kind,
+                reason,
+                value,
+            });
+        }
+    }
+
+    /// Judges this cycle's newest received frame (`None`: nothing new arrived).
+    pub fn check(&mut self, frame: Option<&SensorFrame>, now_ns: u64, events: &mut EventLog) -> SensorVerdict {
+        if self.fault.is_some() {
+            return SensorVerdict::Fault;
+        }
+        let mut verdict = SensorVerdict::Held;
+        if let Some(f) = frame {
+            match f.validate() {
+                Err(_) => {
+                    self.invalid_frames += 1;
+                    self.invalid_in_a_row += 1;
+                    if self.invalid_in_a_row >= self.invalid_limit {
+                        self.latch("invalid_frame", "invalid sensor frames in a row reached the limit", f64::from(self.invalid_in_a_row), now_ns, events);
+                        return SensorVerdict::Fault;
+                    }
+                }
+                Ok(()) if f.header.sequence > self.last_sequence => {
+                    self.invalid_in_a_row = 0;
+                    if self.last_sequence != 0 && f.header.sequence > self.last_sequence + 1 {
+                        self.frames_lost += f.header.sequence - self.last_sequence - 1;
+                    }
+                    self.last_sequence = f.header.sequence;
+                    self.cycles_without_new = 0;
+                    verdict = SensorVerdict::Fresh;
+                }
+                Ok(()) => {}
+            }
+        }
+        if verdict == SensorVerdict::Held {
+            self.held_cycles += 1;
+            self.cycles_without_new += 1;
+            if self.cycles_without_new >= self.stale_limit_cycles {
+                self.latch("sensor_stale", "no new sensor frame for this many cycles", f64::from(self.cycles_without_new), now_ns, events);
+                return SensorVerdict::Fault;
+            }
+        }
+        verdict
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn frame(seq: u64) -> SensorFrame {
+        let mut f = SensorFrame::zeroed();
+        f.header.sequence = seq;
+        f
+    }
+
+    #[test]
+    fn stale_frames_latch_a_fault_that_never_clears() {
+        let mut w = SensorWatchdog::new(3, 3);
+        let mut ev = EventLog::with_capacity(8);
+        assert_eq!(w.check(Some(&frame(1)), 0, &mut ev), SensorVerdict::Fresh);
+        assert_eq!(w.check(None, 1, &mut ev), SensorVerdict::Held);
+        assert_eq!(w.check(Some(&frame(1)), 2, &mut ev), SensorVerdict::Held, "same sequence is not new");
+        assert_eq!(w.check(None, 3, &mut ev), SensorVerdict::Fault);
+        assert_eq!(ev.events()[0].kind, "sensor_stale");
+        assert_eq!(ev.events()[0].t_ns, 3);
+        assert_eq!(w.check(Some(&frame(2)), 4, &mut ev), SensorVerdict::Fault, "latched");
+        assert_eq!(ev.events().len(), 1);
+    }
+
+    #[test]
+    fn gaps_are_counted_and_invalid_frames_in_a_row_fault() {
+        let mut w = SensorWatchdog::new(10, 2);
+        let mut ev = EventLog::with_capacity(8);
+        w.check(Some(&frame(1)), 0, &mut ev);
+        w.check(Some(&frame(5)), 1, &mut ev);
+        assert_eq!(w.frames_lost, 3);
+        let mut bad = frame(6);
+        bad.q[0] = f64::NAN;
+        assert_eq!(w.check(Some(&bad), 2, &mut ev), SensorVerdict::Held);
+        assert_eq!(w.check(Some(&bad), 3, &mut ev), SensorVerdict::Fault);
+        assert_eq!(ev.events()[0].kind, "invalid_frame");
+    }
+}

@@ -1,0 +1,154 @@
+//! Telemetry leaves the real-time loop through a preallocated wait-free SPSC ring; a
+//! non-real-time writer thread drains it into `telemetry.csv` and the tracking statistics.
+
+use crate::tracking::{TrackingStats, TrackingSummary};
+use ipc_types::TelemetryFrame;
+use std::fs::File;
+use std::io::{BufWriter, Write};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::thread::JoinHandle;
+
+/// Ring capacity in frames: 65 s at 1 kHz, 6.5 s at 10 kHz, drained every few ms.
+pub const RING_FRAMES: usize = 1 << 16;
+
+/// The columns of `telemetry.csv`, one row per controller cycle.
+pub const CSV_HEADER: &str = "t_s,cycle,q1,q2,dq1,dq2,q1_ref,q2_ref,x,y,x_ref,y_ref,tau1,tau2,wakeup_latency_us,execution_us,sensor_to_command_us,round_trip_us,sensor_seq,sensor_status,command_flags";
+
+/// The loop's end of the ring.
+pub struct TelemetrySink {
+    producer: rtrb::Producer<TelemetryFrame>,
+    /// Frames that found the ring full (should stay 0; reported).
+    pub dropped: u64,
+    done: Arc<AtomicBool>,
+}
+
+impl TelemetrySink {
+    /// Queues one frame without blocking or allocating.
+    pub fn push(&mut self, frame: TelemetryFrame) {
+        if self.producer.push(frame).is_err() {
+            self.dropped += 1;
+        }
+    }
+}
+
+/// What the writer thread produced.
+#[derive(Debug, Clone, Copy)]
+pub struct WriterResult {
+    pub rows: u64,
+    pub tracking: TrackingSummary,
+}
+
+/// The writer thread's handle.
+pub struct TelemetryWriter {
+    handle: JoinHandle<std::io::Result<WriterResult>>,
+    done: Arc<AtomicBool>,
+    path: PathBuf,
+}
+
+/// Creates the ring and starts the writer thread (which writes `dir/telemetry.csv`, or only
+/// accumulates statistics when `dir` is `None`).
+pub fn start(dir: Option<&Path>) -> std::io::Result<(TelemetrySink, TelemetryWriter)> {
+    let (producer, mut consumer) = rtrb::RingBuffer::<TelemetryFrame>::new(RING_FRAMES);
+    let done = Arc::new(AtomicBool::new(false));
+    let path = dir.map(|d| d.join("telemetry.csv")).unwrap_or_default();
+    let mut out = match dir {
+        Some(_) => {
+            let mut w = BufWriter::with_capacity(1 << 20, File::create(&path)?);
+            writeln!(w, "{CSV_HEADER}")?;
+            Some(w)
+        }
+        None => None,
+    };
+    let done_w = Arc::clone(&done);
+    let handle = std::thread::Builder::new()
+        .name("telemetry-writer".to_string())
+        .spawn(move || -> std::io::Result<WriterResult> {
+            let mut stats = TrackingStats::default();
+            let mut rows = 0u64;
+            loop {
+                // Read the flag before draining: everything pushed before it was set is drained.
+                let finished = done_w.load(Ordering::Acquire);
+                while let Ok(f) = consumer.pop() {
+                    stats.add([f.x_ref[0] - f.x[0], f.x_ref[1] - f.x[1]]);
+                    rows += 1;
+                    if let Some(w) = out.as_mut() {
+                        write_row(w, &f)?;
+                    }
+                }
+                if finished {
+                    break;
+                }
+                std::thread::sleep(std::time::Duration::from_millis(5));
+            }
+            if let Some(w) = out.as_mut() {
+                w.flush()?;
+            }
+            Ok(WriterResult {
+                rows,
+                tracking: stats.summary(),
+            })
+        })?;
+    Ok((
+        TelemetrySink {
+            producer,
+            dropped: 0,
+            done: Arc::clone(&done),
+        },
+        TelemetryWriter { handle, done, path },
+    ))
+}
+
+fn us(ns: u64) -> f64 {
+    ns as f64 / 1_000.0
+}
+
+fn write_row(w: &mut impl Write, f: &TelemetryFrame) -> std::io::Result<()> {
+    writeln!(
+        w,
+        "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+        f.t_s,
+        f.cycle,
+        f.q[0],
+        f.q[1],
+        f.dq[0],
+        f.dq[1],
+        f.q_ref[0],
+        f.q_ref[1],
+        f.x[0],
+        f.x[1],
+        f.x_ref[0],
+        f.x_ref[1],
+        f.tau[0],
+        f.tau[1],
+        us(f.wakeup_latency_ns),
+        us(f.execution_ns),
+        us(f.sensor_to_command_ns),
+        us(f.round_trip_ns),
+        f.sensor_sequence,
+        f.sensor_status,
+        f.command_flags
+    )
+}
+
+impl TelemetryWriter {
+    /// Tells the writer that no more frames come, waits until it drained and flushed everything.
+    pub fn finish(self, sink: TelemetrySink) -> std::io::Result<WriterResult> {
+        drop(sink);
+        self.done.store(true, Ordering::Release);
+        let path = self.path;
+        self.handle.join().unwrap_or_else(|_| {
+            Err(std::io::Error::other(format!(
+                "telemetry writer for {} panicked",
+                path.display()
+            )))
+        })
+    }
+}
+
+impl Drop for TelemetrySink {
+    fn drop(&mut self) {
+        self.done.store(true, Ordering::Release);
+    }
+}

@@ -1,0 +1,282 @@
+//! The driver-side command watchdog, as plain logic: which command to apply, when to brake,
+//! and what lets the drive run again. Every real driver inherits it through the driver loop.
+//!
+//! ```text
+//!  WaitingForCommand ──valid + ENABLE──▶ Running ──no fresh command within timeout──▶ Braked(CommandStale)
+//!         ▲                               │  ▲                                            │
+//!         │                      BRAKE flag │  └──── valid + ENABLE + REARM + new sequence ─┘
+//!         │                               ▼
+//!         └───────────────────── Braked(StopRequested)
+//! ```
+//! A latched brake (stale or invalid commands) never clears by itself: only a valid command
+//! with a new sequence number carrying `REARM` does.
+
+use crate::hardware::Actuation;
+use armloop_rt::{Event, EventLog};
+use ipc_types::{command_flags, CommandFrame, CommandMode};
+
+/// Why the drive brakes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum BrakeCause {
+    /// No fresh command within the command timeout.
+    CommandStale,
+    /// Too many invalid commands in a row.
+    InvalidCommands,
+    /// The controller asked for a stop (`BRAKE` flag, or no `ENABLE`).
+    StopRequested,
+}
+
+/// Where the drive is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum DriveState {
+    /// Started, braked, no valid command yet.
+    WaitingForCommand,
+    /// Applying commands.
+    Running,
+    /// Braked; latched for `CommandStale` and `InvalidCommands`.
+    Braked(BrakeCause),
+}
+
+/// What the driver loop does this tick.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Decision {
+    /// Apply (or keep applying) this actuation.
+    Apply(Actuation),
+    /// Brake.
+    Brake,
+}
+
+/// The command watchdog.
+#[derive(Debug, Clone)]
+pub struct CommandGuard {
+    timeout_ns: u64,
+    invalid_limit: u32,
+    state: DriveState,
+    latest: Option<Actuation>,
+    last_fresh_ns: u64,
+    last_sequence: u64,
+    consecutive_invalid: u32,
+    /// Valid commands accepted.
+    pub accepted: u64,
+    /// Invalid commands rejected.
+    pub rejected: u64,
+    /// Commands missing from the sequence (sequence gaps).
+    pub frames_lost: u64,
+    /// Commands repeated with an old sequence number (ignored).
+    pub duplicates: u64,
+}
+
+const SOURCE: &str = "driver";
+
+impl CommandGuard {
+    /// A guard that brakes after `timeout_ns` without a fresh command, or after
+    /// `invalid_limit` invalid commands in a row.
+    pub fn new(timeout_ns: u64, invalid_limit: u32) -> Self {
+        Self {
+            timeout_ns,
+            invalid_limit: invalid_limit.max(1),
+            state: DriveState::WaitingForCommand,
+            latest: None,
+            last_fresh_ns: 0,
+            last_sequence: 0,
+            consecutive_invalid: 0,
+            accepted: 0,
+            rejected: 0,
+            frames_lost: 0,
+            duplicates: 0,
+        }
+    }
+
+    /// The current state.
+    pub fn state(&self) -> DriveState {
+        self.state
+    }
+
+    /// Consecutive invalid commands.
+    pub fn consecutive_invalid(&self) -> u32 {
+        self.consecutive_invalid
+    }
+
+    /// Takes one received command at `now_ns`. Returns true if it was accepted as fresh.
+    pub fn on_command(&mut self, frame: &CommandFrame, now_ns: u64, events: &mut EventLog) -> bool {
+        if frame.validate().is_err() {
+            self.rejected += 1;
+            self.consecutive_invalid = self.consecutive_invalid.saturating_add(1);
+            if self.consecutive_invalid == 1 {
+                events.push(Event {
+                    t_ns: now_ns,
+                    source: SOURCE,
+                    kind: "invalid_command",
+                    reason: "command rejected by validation (NaN/Inf, out of range, unknown mode or wrong protocol version)",
+                    value: 0.0,
+                });
+            }
+            if self.consecutive_invalid >= self.invalid_limit
+                && self.state != DriveState::Braked(BrakeCause::InvalidCommands)
+            {
+                self.state = DriveState::Braked(BrakeCause::InvalidCommands);
+                events.push(Event {
+                    t_ns: now_ns,
+                    source: SOURCE,
+                    kind: "invalid_command",
+                    reason: "braking: invalid commands in a row reached the limit",
+                    value: f64::from(self.consecutive_invalid),
+                });
+            }
+            return false;
+        }
+        self.consecutive_invalid = 0;
+        let seq = frame.header.sequence;
+        if seq <= self.last_sequence {
+            self.duplicates += 1;
+            return false;
+        }
+        if self.last_sequence != 0 && seq > self.last_sequence + 1 {
+            self.frames_lost += seq - self.last_sequence - 1;
+        }
+        self.last_sequence = seq;
+        self.last_fresh_ns = now_ns;
+        self.accepted += 1;
+        let mode = CommandMode::from_raw(frame.mode).unwrap_or(CommandMode::JointTorque);
+        let actuation = Actuation {
+            mode,
+            tau: frame.tau,
+            motor: frame.motor,
+        };
+        let wants_motion = frame.has(command_flags::ENABLE) && !frame.has(command_flags::BRAKE);
+        self.state = match (self.state, wants_motion) {
+            (_, false) => match self.state {
+                // A latched cause stays latched: a stop request does not clear it.
+                DriveState::Braked(c @ (BrakeCause::CommandStale | BrakeCause::InvalidCommands)) => {
+                    DriveState::Braked(c)
+                }
+                _ => DriveState::Braked(BrakeCause::StopRequested),
+            },
+            (DriveState::WaitingForCommand | DriveState::Running, true) => DriveState::Running,
+            (DriveState::Braked(BrakeCause::StopRequested), true) => DriveState::Running,
+            (DriveState::Braked(cause), true) => {
+                if frame.has(command_flags::REARM) {
+                    events.push(Event {
+                        t_ns: now_ns,
+                        source: SOURCE,
+                        kind: "rearmed",
+                        reason: "explicit re-arm with a fresh valid command",
+                        value: 0.0,
+                    });
+                    DriveState::Running
+                } else {
+                    DriveState::Braked(cause)
+                }
+            }
+        };
+        self.latest = Some(actuation);
+        true
+    }
+
+    /// Decides this tick's action at `now_ns`, after all received commands were taken.
+    pub fn decide(&mut self, now_ns: u64, events: &mut EventLog) -> Decision {
+        if self.state == DriveState::Running
+            && now_ns.saturating_sub(self.last_fresh_ns) > self.timeout_ns
+        {
+            self.state = DriveState::Braked(BrakeCause::CommandStale);
+            events.push(Event {
+                t_ns: now_ns,
+                source: SOURCE,
+                kind: "command_stale",
+                reason: "no fresh command within the command timeout (ns since last)",
+                value: now_ns.saturating_sub(self.last_fresh_ns) as f64,
+            });
+        }
+        match (self.state, self.latest) {
+            (DriveState::Running, Some(a)) => Decision::Apply(a),
+            _ => Decision::Brake,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const MS: u64 = 1_000_000;
+
+    fn cmd(seq: u64, flags: u32) -> CommandFrame {
+        let mut f = CommandFrame::zeroed();
+        f.header.sequence = seq;
+        f.flags = flags;
+        f.tau = [0.1, -0.2];
+        f
+    }
+
+    fn log() -> EventLog {
+        EventLog::with_capacity(16)
+    }
+
+    #[test]
+    fn waits_braked_until_the_first_enabled_command() {
+        let (mut g, mut ev) = (CommandGuard::new(3 * MS, 3), log());
+        assert_eq!(g.decide(0, &mut ev), Decision::Brake);
+        assert!(g.on_command(&cmd(1, command_flags::ENABLE), MS, &mut ev));
+        assert!(matches!(g.decide(MS, &mut ev), Decision::Apply(a) if a.tau == [0.1, -0.2]));
+        assert!(ev.events().is_empty());
+    }
+
+    #[test]
+    fn a_stale_command_brakes_latches_and_needs_rearm() {
+        let (mut g, mut ev) = (CommandGuard::new(3 * MS, 3), log());
+        g.on_command(&cmd(1, command_flags::ENABLE), 0, &mut ev);
+        assert!(matches!(g.decide(3 * MS, &mut ev), Decision::Apply(_)));
+        assert_eq!(g.decide(3 * MS + 1, &mut ev), Decision::Brake);
+        assert_eq!(ev.events()[0].kind, "command_stale");
+        // A fresh command without REARM does not release the brake.
+        g.on_command(&cmd(2, command_flags::ENABLE), 4 * MS, &mut ev);
+        assert_eq!(g.decide(4 * MS, &mut ev), Decision::Brake);
+        // A re-arm with a new sequence number does.
+        g.on_command(&cmd(3, command_flags::ENABLE | command_flags::REARM), 5 * MS, &mut ev);
+        assert!(matches!(g.decide(5 * MS, &mut ev), Decision::Apply(_)));
+        assert_eq!(ev.events().last().map(|e| e.kind), Some("rearmed"));
+    }
+
+    #[test]
+    fn an_old_sequence_number_is_not_fresh() {
+        let (mut g, mut ev) = (CommandGuard::new(3 * MS, 3), log());
+        g.on_command(&cmd(5, command_flags::ENABLE), 0, &mut ev);
+        assert!(!g.on_command(&cmd(5, command_flags::ENABLE), 2 * MS, &mut ev));
+        assert_eq!(g.decide(4 * MS, &mut ev), Decision::Brake, "the repeat did not refresh the timeout");
+        assert_eq!(g.duplicates, 1);
+    }
+
+    #[test]
+    fn sequence_gaps_are_counted_as_lost_frames() {
+        let (mut g, mut ev) = (CommandGuard::new(3 * MS, 3), log());
+        g.on_command(&cmd(1, command_flags::ENABLE), 0, &mut ev);
+        g.on_command(&cmd(4, command_flags::ENABLE), 0, &mut ev);
+        assert_eq!(g.frames_lost, 2);
+    }
+
+    #[test]
+    fn invalid_commands_in_a_row_brake() {
+        let (mut g, mut ev) = (CommandGuard::new(3 * MS, 2), log());
+        g.on_command(&cmd(1, command_flags::ENABLE), 0, &mut ev);
+        let mut bad = cmd(2, command_flags::ENABLE);
+        bad.tau[0] = f64::NAN;
+        assert!(!g.on_command(&bad, 1, &mut ev));
+        assert!(matches!(g.decide(1, &mut ev), Decision::Apply(a) if a.tau[0] == 0.1), "one invalid frame: keep the last valid command");
+        bad.header.sequence = 3;
+        g.on_command(&bad, 2, &mut ev);
+        assert_eq!(g.decide(2, &mut ev), Decision::Brake);
+        assert_eq!(g.state(), DriveState::Braked(BrakeCause::InvalidCommands));
+        assert_eq!(g.rejected, 2);
+    }
+
+    #[test]
+    fn a_brake_request_stops_without_a_safety_event_and_enable_resumes() {
+        let (mut g, mut ev) = (CommandGuard::new(3 * MS, 3), log());
+        g.on_command(&cmd(1, command_flags::ENABLE), 0, &mut ev);
+        g.on_command(&cmd(2, command_flags::BRAKE), MS, &mut ev);
+        assert_eq!(g.decide(MS, &mut ev), Decision::Brake);
+        assert_eq!(g.state(), DriveState::Braked(BrakeCause::StopRequested));
+        assert_eq!(g.decide(10 * MS, &mut ev), Decision::Brake);
+        assert!(ev.events().is_empty(), "{:?}", ev.events());
+    }
+}

@@ -1,0 +1,35 @@
+//! What the driver loop reports when it ends: counts, timing percentiles, events, rt set-up.
+
+use armloop_rt::{EventRecord, Percentiles, RtReport};
+use serde::{Deserialize, Serialize};
+
+/// The driver side of a run (goes into `plant-report.json`).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct DriverReport {
+    /// Ticks run.
+    pub ticks: u64,
+    /// Releases skipped because they had passed.
+    pub skipped_releases: u64,
+    /// Sensor frames published.
+    pub sensor_frames: u64,
+    /// Valid fresh commands received.
+    pub command_frames: u64,
+    /// Invalid commands rejected.
+    pub invalid_commands: u64,
+    /// Gaps in the command sequence numbers.
+    pub command_frames_lost: u64,
+    /// Ticks spent braked after the first command arrived.
+    pub braked_ticks: u64,
+    /// Tick wake-up latency (µs).
+    pub tick_latency_us: Percentiles,
+    /// Round trip: command received − sample time of the sensor frame it echoes (µs).
+    pub round_trip_us: Percentiles,
+    /// Real-time set-up obtained.
+    pub rt: RtReport,
+    /// Safety events (command_stale, invalid_command, rearmed).
+    pub events: Vec<EventRecord>,
+    /// Events that did not fit the preallocated log.
+    pub events_dropped: u64,
+    /// How the loop ended: "terminated" (signal), "max_ticks", "hardware_error".
+    pub end_reason: String,
+}

@@ -1,0 +1,49 @@
+//! Typed errors of the wire contract: frame validation and service opening.
+
+use thiserror::Error;
+
+/// Why a received frame was rejected. `Copy`, so the real-time path can keep it without allocating.
+#[derive(Debug, Clone, Copy, PartialEq, Error)]
+pub enum FrameError {
+    /// The peer speaks another protocol version.
+    #[error("FrameError::WrongProtocolVersion: frame has protocol version {got}, this build speaks {expected}; run matching builds of controller and plant")]
+    WrongProtocolVersion { got: u32, expected: u32 },
+    /// A field holds NaN or ±Inf.
+    #[error("FrameError::NonFinite: field `{field}` is NaN or infinite")]
+    NonFinite { field: &'static str },
+    /// A field is outside its physical range.
+    #[error("FrameError::OutOfRange: field `{field}` = {value} is outside ±{limit}")]
+    OutOfRange { field: &'static str, value: f64, limit: f64 },
+    /// An enumerated field holds an unknown value.
+    #[error("FrameError::UnknownValue: field `{field}` = {value} is not a known value")]
+    UnknownValue { field: &'static str, value: u32 },
+    /// The sequence number is 0 (reserved for "none").
+    #[error("FrameError::ZeroSequence: sequence number 0 is reserved")]
+    ZeroSequence,
+}
+
+/// Why a node, service or port could not be set up.
+#[derive(Debug, Error)]
+pub enum IpcError {
+    /// The arm name cannot be part of a service name.
+    #[error("IpcError::InvalidArmName: arm name `{name}` is not allowed: use 1-32 characters of a-z, 0-9, '_' or '-'")]
+    InvalidArmName { name: String },
+    /// iceoryx2 refused to create the node.
+    #[error("IpcError::NodeCreation: cannot create iceoryx2 node `{node}`: {reason}")]
+    NodeCreation { node: String, reason: String },
+    /// iceoryx2 refused to open or create a service.
+    #[error("IpcError::ServiceOpen: cannot open service `{service}`: {reason}")]
+    ServiceOpen { service: String, reason: String },
+    /// A publisher could not be created; `ExceedsMaxSupportedPublishers` means another process already publishes.
+    #[error("IpcError::PublisherCreate: cannot publish on `{service}`: {reason}")]
+    PublisherCreate { service: String, reason: String },
+    /// A subscriber could not be created.
+    #[error("IpcError::SubscriberCreate: cannot subscribe to `{service}`: {reason}")]
+    SubscriberCreate { service: String, reason: String },
+    /// A sample could not be loaned or sent.
+    #[error("IpcError::Send: sending on `{service}` failed: {reason}")]
+    Send { service: &'static str, reason: &'static str },
+    /// A sample could not be received.
+    #[error("IpcError::Receive: receiving on `{service}` failed: {reason}")]
+    Receive { service: &'static str, reason: &'static str },
+}

@@ -1,0 +1,27 @@
+//! The wire contract between a controller and a plant (emulator or real driver): frame types,
+//! service names, the one agreed service configuration, and frame validation.
+//!
+//! Every frame is `#[repr(C)]`, `Copy`, fixed-size and zero-copy sendable through iceoryx2
+//! shared memory. All quantities are SI (rad, rad/s, N m, A, N, s) and angles are in
+//! SEEDS-SPEC "frame A" (q1 from +x, counter-clockwise positive, q2 relative to link 1).
+//! Times are CLOCK_MONOTONIC nanoseconds of the one host both processes run on.
+
+mod error;
+mod frames;
+mod header;
+mod service;
+mod validate;
+
+pub use error::{FrameError, IpcError};
+pub use frames::{
+    command_flags, sensor_status, CommandFrame, CommandMode, SensorFrame, TelemetryFrame,
+};
+pub use header::{FrameHeader, PROTOCOL_VERSION};
+pub use service::{
+    create_node, open_service, service_name, validate_arm_name, ArmChannels, Frame,
+    ServiceKind, DEFAULT_ARM,
+};
+pub use validate::limits;
+
+/// Re-exported so that every crate uses the same iceoryx2 service type.
+pub use iceoryx2;

@@ -1,0 +1,196 @@
+//! Service names and the one agreed configuration of every channel.
+//!
+//! ```text
+//!  hil/<arm>/sensor     SensorFrame     exactly 1 publisher (the plant or driver)
+//!  hil/<arm>/command    CommandFrame    exactly 1 publisher (the controller)
+//!  hil/<arm>/telemetry  TelemetryFrame  lossy, many subscribers
+//! ```
+//! Every process opens its services through [`open_service`], so a mismatch of settings
+//! between processes cannot happen, and a second controller or driver is refused
+//! (`ExceedsMaxSupportedPublishers`) instead of being mixed in.
+
+use crate::error::IpcError;
+use crate::frames::{CommandFrame, SensorFrame, TelemetryFrame};
+use iceoryx2::config::Config;
+use iceoryx2::node::{Node, NodeBuilder};
+use iceoryx2::prelude::{ipc, FileName, NodeName, SemanticString, ServiceName, SignalHandlingMode};
+use iceoryx2::service::port_factory::publish_subscribe::PortFactory;
+
+/// The arm name used when a scenario names none.
+pub const DEFAULT_ARM: &str = "arm0";
+
+/// Which channel a frame type travels on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ServiceKind {
+    Sensor,
+    Command,
+    Telemetry,
+}
+
+impl ServiceKind {
+    /// The last component of the service name.
+    pub const fn suffix(self) -> &'static str {
+        match self {
+            Self::Sensor => "sensor",
+            Self::Command => "command",
+            Self::Telemetry => "telemetry",
+        }
+    }
+}
+
+/// A frame type and the settings of the channel it travels on.
+pub trait Frame: core::fmt::Debug + Copy + iceoryx2::prelude::ZeroCopySend + 'static {
+    /// The channel.
+    const KIND: ServiceKind;
+    /// At most this many publishers (1 on sensor and command: one controller, one driver).
+    const MAX_PUBLISHERS: usize;
+    /// Subscribers allowed (the peer plus monitors and recorders).
+    const MAX_SUBSCRIBERS: usize;
+    /// Samples a late-joining subscriber still receives.
+    const HISTORY: usize;
+    /// Samples queued per subscriber before the oldest is overwritten.
+    const BUFFER: usize;
+}
+
+impl Frame for SensorFrame {
+    const KIND: ServiceKind = ServiceKind::Sensor;
+    const MAX_PUBLISHERS: usize = 1;
+    const MAX_SUBSCRIBERS: usize = 4;
+    const HISTORY: usize = 1;
+    const BUFFER: usize = 16;
+}
+
+impl Frame for CommandFrame {
+    const KIND: ServiceKind = ServiceKind::Command;
+    const MAX_PUBLISHERS: usize = 1;
+    const MAX_SUBSCRIBERS: usize = 4;
+    const HISTORY: usize = 1;
+    const BUFFER: usize = 16;
+}
+
+impl Frame for TelemetryFrame {
+    const KIND: ServiceKind = ServiceKind::Telemetry;
+    const MAX_PUBLISHERS: usize = 1;
+    const MAX_SUBSCRIBERS: usize = 8;
+    const HISTORY: usize = 0;
+    const BUFFER: usize = 256;
+}
+
+/// Checks that an arm name can be part of a service name: 1-32 of `a-z 0-9 _ -`.
+pub fn validate_arm_name(arm: &str) -> Result<(), IpcError> {
+    let ok = !arm.is_empty()
+        && arm.len() <= 32
+        && arm
+            .bytes()
+            .all(|b| b.is_ascii_lowercase() || b.is_ascii_digit() || b == b'_' || b == b'-');
+    if ok {
+        Ok(())
+    } else {
+        Err(IpcError::InvalidArmName {
+            name: arm.to_string(),
+        })
+    }
+}
+
+/// `hil/<arm>/<kind>`.
+pub fn service_name(arm: &str, kind: ServiceKind) -> String {
+    format!("hil/{arm}/{}", kind.suffix())
+}
+
+/// The one iceoryx2 configuration every armloop process uses (built in code, so that no
+/// config file on the host can make two processes disagree).
+fn armloop_config() -> Config {
+    let mut config = Config::default();
+    if let Ok(prefix) = FileName::new(b"armloop_") {
+        config.global.prefix = prefix;
+    }
+    config.global.node.cleanup_dead_nodes_on_creation = true;
+    config.global.service.cleanup_dead_nodes_on_open = true;
+    config
+}
+
+/// Creates this process's node `<role>/<arm>`, with iceoryx2's signal handling disabled
+/// (the daemons handle SIGINT/SIGTERM themselves, see MACHINE-NOTES).
+pub fn create_node(role: &str, arm: &str) -> Result<Node<ipc::Service>, IpcError> {
+    validate_arm_name(arm)?;
+    let node_name = format!("{role}/{arm}");
+    let name = NodeName::new(&node_name).map_err(|e| IpcError::NodeCreation {
+        node: node_name.clone(),
+        reason: format!("{e:?}"),
+    })?;
+    NodeBuilder::new()
+        .name(&name)
+        .config(&armloop_config())
+        .signal_handling_mode(SignalHandlingMode::Disabled)
+        .create::<ipc::Service>()
+        .map_err(|e| IpcError::NodeCreation {
+            node: node_name,
+            reason: e.to_string(),
+        })
+}
+
+/// Opens (or creates) the channel of frame type `F` for `arm` with the agreed configuration.
+pub fn open_service<F: Frame>(
+    node: &Node<ipc::Service>,
+    arm: &str,
+) -> Result<PortFactory<ipc::Service, F, ()>, IpcError> {
+    validate_arm_name(arm)?;
+    let service = service_name(arm, F::KIND);
+    let name = ServiceName::new(&service).map_err(|e| IpcError::ServiceOpen {
+        service: service.clone(),
+        reason: format!("{e:?}"),
+    })?;
+    node.service_builder(&name)
+        .publish_subscribe::<F>()
+        .max_publishers(F::MAX_PUBLISHERS)
+        .max_subscribers(F::MAX_SUBSCRIBERS)
+        .history_size(F::HISTORY)
+        .subscriber_max_buffer_size(F::BUFFER)
+        .enable_safe_overflow(true)
+        .open_or_create()
+        .map_err(|e| IpcError::ServiceOpen {
+            service,
+            reason: format!("{e:?}"),
+        })
+}
+
+/// Names of an arm's three services, for messages and tools.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ArmChannels {
+    pub sensor: String,
+    pub command: String,
+    pub telemetry: String,
+}
+
+impl ArmChannels {
+    /// The service names of `arm`.
+    pub fn of(arm: &str) -> Self {
+        Self {
+            sensor: service_name(arm, ServiceKind::Sensor),
+            command: service_name(arm, ServiceKind::Command),
+            telemetry: service_name(arm, ServiceKind::Telemetry),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn arm_names_are_checked() {
+        assert!(validate_arm_name("arm0").is_ok());
+        assert!(validate_arm_name("left_arm-2").is_ok());
+        assert!(validate_arm_name("").is_err());
+        assert!(validate_arm_name("Arm/0").is_err());
+        assert!(validate_arm_name(&"a".repeat(33)).is_err());
+    }
+
+    #[test]
+    fn service_names_follow_the_plan() {
+        let c = ArmChannels::of("arm0");
+        assert_eq!(c.sensor, "hil/arm0/sensor");
+        assert_eq!(c.command, "hil/arm0/command");
+        assert_eq!(c.telemetry, "hil/arm0/telemetry");
+    }
+}

@@ -1,0 +1,12 @@
+//! The plant emulator: the arm, its sensors and its drive simulated in real time behind
+//! hw-driver's [`hw_driver::Hardware`] trait, exactly where a real arm's driver would sit;
+//! plus the offline replay that checks the model against an independent engine.
+
+pub mod emulator;
+pub mod encoder;
+pub mod error;
+pub mod replay;
+pub mod rigid_arm;
+
+pub use emulator::EmulatedArm;
+pub use error::PlantError;

@@ -1,0 +1,142 @@
+//! `plant-emulator`: the emulated arm served on the arm's channels (`run`), or the offline
+//! model check (`replay`).
+
+use clap::{Parser, Subcommand};
+use hw_driver::{run_driver, DriverConfig, DriverReport};
+use plant_emulator::{replay, EmulatedArm, PlantError};
+use scenarios::Scenario;
+use serde::Serialize;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(name = "plant-emulator", version, about = "Emulated 2-DOF arm behind the hw-driver contract")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Serve hil/<arm>/sensor and hil/<arm>/command in real time until SIGINT/SIGTERM.
+    Run {
+        /// Scenario file (default: the built-in default scenario).
+        #[arg(long)]
+        scenario: Option<PathBuf>,
+        /// Folder for plant-report.json (default: no report file).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Stop after this many ticks.
+        #[arg(long)]
+        max_ticks: Option<u64>,
+    },
+    /// Integrate a torque profile offline and write the trajectory (no quantization).
+    Replay {
+        /// Arm parameter file (TOML).
+        #[arg(long)]
+        arm: PathBuf,
+        /// Torque profile, header `t,tau1,tau2`.
+        #[arg(long)]
+        torques: PathBuf,
+        /// Initial state Q1,Q2,DQ1,DQ2 (rad, rad/s).
+        #[arg(long, allow_hyphen_values = true)]
+        x0: String,
+        /// Output trajectory, header `t,q1,q2,dq1,dq2`.
+        #[arg(long)]
+        out: PathBuf,
+    },
+}
+
+#[derive(Serialize)]
+struct PlantTruth {
+    model: String,
+    periods_integrated: u64,
+    final_q: [f64; 2],
+    final_dq: [f64; 2],
+}
+
+#[derive(Serialize)]
+struct PlantReport<'a> {
+    source: &'static str,
+    scenario: &'a str,
+    arm_name: &'a str,
+    period_us: u64,
+    driver: &'a DriverReport,
+    plant: PlantTruth,
+}
+
+fn run(scenario: Option<PathBuf>, out: Option<PathBuf>, max_ticks: Option<u64>) -> Result<(), PlantError> {
+    let scenario = match scenario {
+        Some(p) => Scenario::load(&p)?,
+        None => Scenario::builtin(scenarios::DEFAULT_SCENARIO)?,
+    };
+    let stop = armloop_rt::install_termination_flag()?;
+    let mut hw = EmulatedArm::from_scenario(&scenario);
+    let period_ns = scenario.timing.period_ns();
+    let cfg = DriverConfig {
+        arm_name: scenario.arm_name.clone(),
+        role: "plant-emulator".to_string(),
+        period_ns,
+        command_timeout_ns: u64::from(scenario.plant.command_timeout_periods) * period_ns,
+        invalid_command_limit: scenario.plant.command_timeout_periods,
+        rt: scenario.rt.plant.clone(),
+        max_ticks,
+    };
+    let report = run_driver(&mut hw, &cfg, &stop)?;
+    let state = hw.plant().state();
+    let full = PlantReport {
+        source: "plant",
+        scenario: &scenario.name,
+        arm_name: &scenario.arm_name,
+        period_us: scenario.timing.period_us,
+        driver: &report,
+        plant: PlantTruth {
+            model: format!("{:?}", scenario.plant.model),
+            periods_integrated: hw.periods,
+            final_q: [state.q[0], state.q[1]],
+            final_dq: [state.dq[0], state.dq[1]],
+        },
+    };
+    if let Some(dir) = out {
+        let path = dir.join("plant-report.json");
+        let text = serde_json::to_string_pretty(&full).map_err(|e| PlantError::Output {
+            file: path.display().to_string(),
+            reason: e.to_string(),
+        })?;
+        std::fs::write(&path, text).map_err(|e| PlantError::Output {
+            file: path.display().to_string(),
+            reason: e.to_string(),
+        })?;
+    }
+    Ok(())
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Run {
+            scenario,
+            out,
+            max_ticks,
+        } => run(scenario, out, max_ticks),
+        Command::Replay {
+            arm,
+            torques,
+            x0,
+            out,
+        } => (|| {
+            let params = arm_model::ArmParams::load(&arm)?;
+            let rows = replay::read_torques(&torques)?;
+            let x0 = replay::parse_x0(&x0)?;
+            let states = replay::replay(&params, &rows, x0);
+            replay::write_trajectory(&out, &states)
+        })(),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("plant-emulator: error: {e}");
+            ExitCode::from(2)
+        }
+    }
+}

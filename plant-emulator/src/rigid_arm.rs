@@ -1,0 +1,77 @@
+//! The rigid-arm plant: the arm-model dynamics integrated with fixed RK4 sub-steps under a
+//! zero-order-held joint torque, with an ideal holding brake.
+
+use arm_model::{Arm, ArmParams, ArmState, Vec2};
+
+/// The rigid 2-link arm, torques applied directly at the joints (SEEDS-SPEC §0.2).
+#[derive(Debug, Clone)]
+pub struct RigidArm {
+    arm: Arm,
+    state: ArmState,
+    tau: Vec2,
+    braked: bool,
+    substeps: u32,
+}
+
+impl RigidArm {
+    /// The arm at rest at `q0` with velocity `dq0`, braked until the first torque is applied.
+    pub fn new(params: &ArmParams, q0: [f64; 2], dq0: [f64; 2], substeps: u32) -> Self {
+        Self {
+            arm: Arm::new(params),
+            state: ArmState {
+                q: Vec2::new(q0[0], q0[1]),
+                dq: Vec2::new(dq0[0], dq0[1]),
+            },
+            tau: Vec2::zeros(),
+            braked: true,
+            substeps: substeps.max(1),
+        }
+    }
+
+    /// The arm model.
+    pub fn arm(&self) -> &Arm {
+        &self.arm
+    }
+
+    /// The true state.
+    pub fn state(&self) -> ArmState {
+        self.state
+    }
+
+    /// The torque being applied (zero while braked).
+    pub fn applied_tau(&self) -> Vec2 {
+        if self.braked {
+            Vec2::zeros()
+        } else {
+            self.tau
+        }
+    }
+
+    /// Whether the brake holds the joints.
+    pub fn braked(&self) -> bool {
+        self.braked
+    }
+
+    /// Applies `tau` (N m) from now on and releases the brake.
+    pub fn set_torque(&mut self, tau: Vec2) {
+        self.tau = tau;
+        self.braked = false;
+    }
+
+    /// Zero torque and the holding brake. ASSUMPTION: an ideal holding brake that stops the
+    /// joints at once and holds them (a drive's brake, not a damper).
+    pub fn brake(&mut self) {
+        self.tau = Vec2::zeros();
+        self.braked = true;
+        self.state.dq = Vec2::zeros();
+    }
+
+    /// Advances the plant by `dt` seconds.
+    pub fn step(&mut self, dt: f64) {
+        if self.braked {
+            self.state.dq = Vec2::zeros();
+            return;
+        }
+        self.state = self.arm.integrate(self.state, self.tau, dt, self.substeps);
+    }
+}

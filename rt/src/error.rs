@@ -1,0 +1,17 @@
+//! Typed errors of the real-time plumbing.
+
+use thiserror::Error;
+
+/// What went wrong while setting up the process or reading the clock.
+#[derive(Debug, Error)]
+pub enum RtError {
+    /// A period of zero cannot be ticked.
+    #[error("RtError::ZeroPeriod: a period of 0 ns cannot be ticked; use 100000..=10000000 ns")]
+    ZeroPeriod,
+    /// The termination signal handlers could not be installed.
+    #[error("RtError::Signals: cannot install SIGINT/SIGTERM handlers: {0}")]
+    Signals(std::io::Error),
+    /// A histogram could not be allocated.
+    #[error("RtError::Histogram: cannot allocate a timing histogram: {0}")]
+    Histogram(String),
+}

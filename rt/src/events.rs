@@ -1,0 +1,109 @@
+//! Safety and lifecycle events `{t_ns, source, kind, reason}` in a preallocated log, so that
+//! recording one on the real-time path allocates nothing.
+
+use serde::{Deserialize, Serialize};
+
+/// One event as recorded on the real-time path: static strings and numbers only.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Event {
+    /// CLOCK_MONOTONIC time (ns).
+    pub t_ns: u64,
+    /// Who saw it: "controller", "plant", "driver", "launcher".
+    pub source: &'static str,
+    /// What happened, e.g. "command_stale", "sensor_stale".
+    pub kind: &'static str,
+    /// Why, for a person.
+    pub reason: &'static str,
+    /// A number that goes with the reason (a count, a time in ns), or 0.
+    pub value: f64,
+}
+
+/// An event as reports carry it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct EventRecord {
+    pub t_ns: u64,
+    pub source: String,
+    pub kind: String,
+    pub reason: String,
+}
+
+impl Event {
+    /// The report form, with the value folded into the reason.
+    pub fn to_record(&self) -> EventRecord {
+        let reason = if self.value != 0.0 {
+            format!("{} ({})", self.reason, self.value)
+        } else {
+            self.reason.to_string()
+        };
+        EventRecord {
+            t_ns: self.t_ns,
+            source: self.source.to_string(),
+            kind: self.kind.to_string(),
+            reason,
+        }
+    }
+}
+
+/// A bounded event log allocated once; events beyond its capacity are counted, not stored.
+#[derive(Debug, Clone)]
+pub struct EventLog {
+    events: Vec<Event>,
+    dropped: u64,
+}
+
+impl EventLog {
+    /// Room for `capacity` events.
+    pub fn with_capacity(capacity: usize) -> Self {
+        Self {
+            events: Vec::with_capacity(capacity),
+            dropped: 0,
+        }
+    }
+
+    /// Records an event without allocating (drops and counts it when full).
+    pub fn push(&mut self, event: Event) {
+        if self.events.len() < self.events.capacity() {
+            self.events.push(event);
+        } else {
+            self.dropped += 1;
+        }
+    }
+
+    /// The events so far.
+    pub fn events(&self) -> &[Event] {
+        &self.events
+    }
+
+    /// Events that did not fit.
+    pub fn dropped(&self) -> u64 {
+        self.dropped
+    }
+
+    /// All events in report form.
+    pub fn records(&self) -> Vec<EventRecord> {
+        self.events.iter().map(Event::to_record).collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_full_log_counts_instead_of_growing() {
+        let mut log = EventLog::with_capacity(2);
+        let e = Event {
+            t_ns: 1,
+            source: "plant",
+            kind: "command_stale",
+            reason: "no command",
+            value: 3.0,
+        };
+        for _ in 0..5 {
+            log.push(e);
+        }
+        assert_eq!(log.events().len(), 2);
+        assert_eq!(log.dropped(), 3);
+        assert_eq!(log.records()[0].reason, "no command (3)");
+    }
+}

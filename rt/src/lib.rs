@@ -1,0 +1,28 @@
+//! Real-time plumbing shared by both daemons: CLOCK_MONOTONIC, absolute-time sleeps, the
+//! hard-periodic ticker with its skip policy, process set-up (SCHED_FIFO, mlockall, CPU
+//! pinning, /dev/cpu_dma_latency), host facts, termination signals, preallocated timing
+//! histograms and event logs.
+//!
+//! This crate is not in DESIGN.md's table: both the controller and hw-driver need the same
+//! clock and set-up, and neither may depend on the other, so it lives here once.
+
+mod clock;
+mod error;
+mod events;
+mod histogram;
+mod host;
+mod setup;
+mod signals;
+mod ticker;
+
+pub use clock::{Clock, MonotonicClock, SimulatedClock};
+pub use error::RtError;
+pub use events::{Event, EventLog, EventRecord};
+pub use histogram::{LatencyHistogram, Percentiles, MAX_TRACKABLE_NS};
+pub use host::{kernel_preempt_model, HostFacts};
+pub use setup::{apply_rt_setup, RtGuard, RtReport, RtRequest};
+pub use signals::{install_termination_flag, TerminationFlag};
+pub use ticker::{Release, Ticker};
+
+/// Nanoseconds per second.
+pub const NS_PER_S: u64 = 1_000_000_000;

@@ -1,0 +1,331 @@
+//! Loading a scenario: TOML → arm resolution → typed schema → value checks. Every error names
+//! the file, the field and what is allowed; a scenario that loads is safe to start.
+
+use crate::builtin::{builtin_arm, builtin_scenario};
+use crate::error::ScenarioError;
+use crate::schema::{
+    ControllerConfig, LawKind, PlantConfig, Scenario, TimingConfig, TrajectoryConfig,
+    VelocityEstimatorConfig,
+};
+use arm_model::ArmParams;
+use std::path::Path;
+
+fn invalid(file: &str, field: &str, value: impl ToString, allowed: &str) -> ScenarioError {
+    ScenarioError::Invalid {
+        file: file.to_string(),
+        field: field.to_string(),
+        value: value.to_string(),
+        allowed: allowed.to_string(),
+    }
+}
+
+impl Scenario {
+    /// Loads `path`; relative arm paths are resolved against the file's folder.
+    pub fn load(path: &Path) -> Result<Scenario, ScenarioError> {
+        let file = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|e| ScenarioError::Unreadable {
+            file: file.clone(),
+            reason: e.to_string(),
+        })?;
+        let base = path.parent().unwrap_or(Path::new("."));
+        Self::from_toml_str(&text, &file, base)
+    }
+
+    /// A scenario shipped in `scenarios/` by name (e.g. `"default"`).
+    pub fn builtin(name: &str) -> Result<Scenario, ScenarioError> {
+        let text = builtin_scenario(name).ok_or_else(|| ScenarioError::Unreadable {
+            file: format!("builtin:{name}"),
+            reason: format!(
+                "no such built-in scenario; built-in scenarios are: {}",
+                crate::BUILTIN_SCENARIOS
+                    .iter()
+                    .map(|(n, _)| *n)
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+        })?;
+        Self::from_toml_str(text, &format!("builtin:{name}"), Path::new("."))
+    }
+
+    /// Parses and validates scenario text. `file` is used in messages, `base` to resolve arm paths.
+    pub fn from_toml_str(text: &str, file: &str, base: &Path) -> Result<Scenario, ScenarioError> {
+        let mut table: toml::Table = toml::from_str(text).map_err(|e| ScenarioError::Syntax {
+            file: file.to_string(),
+            reason: e.to_string(),
+        })?;
+        let arm = match table.remove("arm") {
+            None => {
+                return Err(ScenarioError::Arm {
+                    file: file.to_string(),
+                    reason: "missing: give `arm = \"builtin:microbox\"` (microbox, suresh, reedman), a path to an arm file, or an [arm] table".to_string(),
+                })
+            }
+            Some(v) => resolve_arm(v, file, base)?,
+        };
+        let arm_value = toml::Value::try_from(&arm).map_err(|e| ScenarioError::Arm {
+            file: file.to_string(),
+            reason: e.to_string(),
+        })?;
+        table.insert("arm".to_string(), arm_value);
+        let scenario: Scenario =
+            toml::Value::Table(table)
+                .try_into()
+                .map_err(|e: toml::de::Error| ScenarioError::Syntax {
+                    file: file.to_string(),
+                    reason: e.to_string(),
+                })?;
+        scenario.validate(file)?;
+        Ok(scenario)
+    }
+
+    /// The resolved scenario as a self-contained TOML file.
+    pub fn to_toml_string(&self) -> Result<String, ScenarioError> {
+        toml::to_string_pretty(self).map_err(|e| ScenarioError::Syntax {
+            file: self.name.clone(),
+            reason: format!("cannot serialize: {e}"),
+        })
+    }
+
+    /// Checks every value against what is allowed.
+    pub fn validate(&self, file: &str) -> Result<(), ScenarioError> {
+        if self.name.trim().is_empty() {
+            return Err(invalid(file, "name", "\"\"", "must not be empty"));
+        }
+        ipc_name_ok(&self.arm_name)
+            .then_some(())
+            .ok_or_else(|| {
+                invalid(
+                    file,
+                    "arm_name",
+                    &self.arm_name,
+                    "use 1-32 characters of a-z, 0-9, '_' or '-'",
+                )
+            })?;
+        self.arm
+            .validate(file)
+            .map_err(|e| ScenarioError::Arm {
+                file: file.to_string(),
+                reason: e.to_string(),
+            })?;
+        validate_timing(&self.timing, file)?;
+        validate_controller(&self.controller, file)?;
+        validate_trajectory(&self.trajectory, file)?;
+        validate_plant(&self.plant, file)?;
+        if !(1..=100_000).contains(&self.safety.sensor_stale_cycles) {
+            return Err(invalid(file, "safety.sensor_stale_cycles", self.safety.sensor_stale_cycles, "must be 1..=100000 cycles"));
+        }
+        if !(1..=100_000).contains(&self.safety.invalid_frame_limit) {
+            return Err(invalid(file, "safety.invalid_frame_limit", self.safety.invalid_frame_limit, "must be 1..=100000 frames"));
+        }
+        for (who, rt) in [("rt.controller", &self.rt.controller), ("rt.plant", &self.rt.plant)] {
+            if let Some(p) = rt.fifo_priority {
+                if !(1..=99).contains(&p) {
+                    return Err(invalid(file, &format!("{who}.fifo_priority"), p, "must be 1..=99"));
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+fn ipc_name_ok(s: &str) -> bool {
+    !s.is_empty()
+        && s.len() <= 32
+        && s
+            .bytes()
+            .all(|b| b.is_ascii_lowercase() || b.is_ascii_digit() || b == b'_' || b == b'-')
+}
+
+fn resolve_arm(v: toml::Value, file: &str, base: &Path) -> Result<ArmParams, ScenarioError> {
+    let arm_err = |reason: String| ScenarioError::Arm {
+        file: file.to_string(),
+        reason,
+    };
+    match v {
+        toml::Value::String(s) => {
+            if let Some(name) = s.strip_prefix("builtin:") {
+                let text = builtin_arm(name).ok_or_else(|| {
+                    arm_err(format!(
+                        "`{s}` is not a built-in arm; use one of: {}",
+                        crate::BUILTIN_ARMS
+                            .iter()
+                            .map(|(n, _)| format!("builtin:{n}"))
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    ))
+                })?;
+                ArmParams::from_toml_str(text, &format!("builtin:{name}"))
+                    .map_err(|e| arm_err(e.to_string()))
+            } else {
+                let path = base.join(&s);
+                ArmParams::load(&path).map_err(|e| arm_err(e.to_string()))
+            }
+        }
+        toml::Value::Table(t) => {
+            let text = toml::to_string(&t).map_err(|e| arm_err(e.to_string()))?;
+            ArmParams::from_toml_str(&text, &format!("{file} [arm]"))
+                .map_err(|e| arm_err(e.to_string()))
+        }
+        other => Err(arm_err(format!(
+            "must be \"builtin:<name>\", a path to an arm file, or an [arm] table, not a {}",
+            other.type_str()
+        ))),
+    }
+}
+
+fn finite_positive(file: &str, field: &str, v: f64, allowed: &str) -> Result<(), ScenarioError> {
+    if v.is_finite() && v > 0.0 {
+        Ok(())
+    } else {
+        Err(invalid(file, field, v, allowed))
+    }
+}
+
+fn validate_timing(t: &TimingConfig, file: &str) -> Result<(), ScenarioError> {
+    if !(100..=10_000).contains(&t.period_us) {
+        return Err(invalid(
+            file,
+            "timing.period_us",
+            t.period_us,
+            "must be 100..=10000 µs (10 kHz to 100 Hz)",
+        ));
+    }
+    if let Some(d) = t.duration_s {
+        if !(d.is_finite() && d > 0.0 && d <= 86_400.0) {
+            return Err(invalid(file, "timing.duration_s", d, "must be > 0 and at most 86400 s"));
+        }
+    }
+    if let Some(b) = t.deadline_budget_us {
+        if b == 0 || b > t.period_us {
+            return Err(invalid(
+                file,
+                "timing.deadline_budget_us",
+                b,
+                "must be 1..=period_us",
+            ));
+        }
+    }
+    if !(t.start_timeout_s.is_finite() && t.start_timeout_s > 0.0 && t.start_timeout_s <= 600.0) {
+        return Err(invalid(file, "timing.start_timeout_s", t.start_timeout_s, "must be > 0 and at most 600 s"));
+    }
+    if !(t.controller_phase.is_finite() && (0.0..1.0).contains(&t.controller_phase)) {
+        return Err(invalid(file, "timing.controller_phase", t.controller_phase, "must be in [0, 1)"));
+    }
+    Ok(())
+}
+
+fn validate_controller(c: &ControllerConfig, file: &str) -> Result<(), ScenarioError> {
+    match c.law {
+        LawKind::Method1 => {
+            let m = c.method1.as_ref().ok_or_else(|| {
+                invalid(file, "controller.method1", "missing", "law = \"method1\" needs a [controller.method1] table with kp and kd")
+            })?;
+            finite_positive(file, "controller.method1.kp", m.kp, "must be a finite number > 0 (1/s^2)")?;
+            finite_positive(file, "controller.method1.kd", m.kd, "must be a finite number > 0 (1/s)")?;
+        }
+    }
+    if let VelocityEstimatorConfig::FilteredDifference { cutoff_hz } = c.velocity {
+        finite_positive(file, "controller.velocity.cutoff_hz", cutoff_hz, "must be a finite number > 0 Hz")?;
+    }
+    Ok(())
+}
+
+fn validate_trajectory(t: &TrajectoryConfig, file: &str) -> Result<(), ScenarioError> {
+    match t {
+        TrajectoryConfig::MicroboxEllipse {
+            center,
+            semi_axes,
+            hold_s,
+        } => {
+            if !center.iter().all(|v| v.is_finite()) {
+                return Err(invalid(file, "trajectory.center", format!("{center:?}"), "must be finite (m)"));
+            }
+            for (i, a) in semi_axes.iter().enumerate() {
+                finite_positive(file, &format!("trajectory.semi_axes[{i}]"), *a, "must be a finite number > 0 m")?;
+            }
+            if !(hold_s.is_finite() && *hold_s >= 0.0) {
+                return Err(invalid(file, "trajectory.hold_s", hold_s, "must be >= 0 s"));
+            }
+        }
+    }
+    Ok(())
+}
+
+fn validate_plant(p: &PlantConfig, file: &str) -> Result<(), ScenarioError> {
+    if !p.initial_q.iter().chain(p.initial_dq.iter()).all(|v| v.is_finite()) {
+        return Err(invalid(file, "plant.initial_q/initial_dq", format!("{:?} {:?}", p.initial_q, p.initial_dq), "must be finite"));
+    }
+    if !(1..=1000).contains(&p.substeps) {
+        return Err(invalid(file, "plant.substeps", p.substeps, "must be 1..=1000"));
+    }
+    if p.encoder_counts_per_rev < 4 {
+        return Err(invalid(file, "plant.encoder_counts_per_rev", p.encoder_counts_per_rev, "must be >= 4 counts per revolution"));
+    }
+    if !(1..=1000).contains(&p.command_timeout_periods) {
+        return Err(invalid(file, "plant.command_timeout_periods", p.command_timeout_periods, "must be 1..=1000 periods"));
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_default_scenario_loads_and_round_trips() {
+        let s = Scenario::builtin("default").unwrap();
+        let text = s.to_toml_string().unwrap();
+        let back = Scenario::from_toml_str(&text, "resolved.toml", Path::new(".")).unwrap();
+        assert_eq!(s, back);
+    }
+
+    fn with(replace: &str, by: &str) -> Result<Scenario, ScenarioError> {
+        let text = crate::builtin_scenario("default").unwrap();
+        assert!(text.contains(replace), "default.toml has no `{replace}`");
+        Scenario::from_toml_str(&text.replacen(replace, by, 1), "bad.toml", Path::new("."))
+    }
+
+    #[test]
+    fn a_zero_period_names_the_file_and_field() {
+        let e = with("period_us = 1000", "period_us = 0").unwrap_err().to_string();
+        assert!(e.contains("bad.toml") && e.contains("timing.period_us"), "{e}");
+    }
+
+    #[test]
+    fn an_unknown_key_is_refused() {
+        let e = with("[timing]", "[timing]\nperiod_ms = 1").unwrap_err().to_string();
+        assert!(e.contains("bad.toml") && e.contains("period_ms"), "{e}");
+    }
+
+    #[test]
+    fn an_unknown_builtin_arm_lists_the_known_ones() {
+        let e = with("arm = \"builtin:microbox\"", "arm = \"builtin:nope\"")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("builtin:microbox") && e.contains("arm"), "{e}");
+    }
+
+    #[test]
+    fn a_missing_arm_file_names_the_path() {
+        let e = with("arm = \"builtin:microbox\"", "arm = \"no/such/arm.toml\"")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("bad.toml") && e.contains("no/such/arm.toml"), "{e}");
+    }
+
+    #[test]
+    fn negative_gains_are_refused() {
+        let e = with("kp = 6000.0", "kp = -1.0").unwrap_err().to_string();
+        assert!(e.contains("controller.method1.kp"), "{e}");
+    }
+
+    #[test]
+    fn an_inline_arm_with_a_negative_mass_names_the_link() {
+        let s = Scenario::builtin("default").unwrap();
+        let text = s.to_toml_string().unwrap().replacen("mass = 0.1", "mass = -0.1", 1);
+        let e = Scenario::from_toml_str(&text, "inline.toml", Path::new("."))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("inline.toml") && e.contains("mass"), "{e}");
+    }
+}
