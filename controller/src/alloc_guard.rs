@@ -1,44 +1,158 @@
-//! A counting global allocator: counts every allocation made by a thread while it is marked as
-//! being on the real-time path, so a run can prove that its loop never allocates.
+//! The controller's global allocator: it proves that the real-time loop never calls into the
+//! system heap, and serves the small allocations iceoryx2 0.10 makes per published sample from
+//! a preallocated, lock-free pool.
 //!
-//! The `controller` binary installs [`CountingAllocator`]; the loop marks its cycles with
-//! [`RtSection`]; the count goes into the report, and an integration test asserts it is zero.
+//! iceoryx2 0.10 allocates one `Rc` of chunk state each time a sample is loaned
+//! (`Publisher::loan_uninit` → `ChunkMutSharedState::new`), i.e. on every `send_copy`. Those
+//! blocks are freed again by `send`, on the same thread. While a thread is marked with
+//! [`RtSection`], every allocation of at most [`POOL_BLOCK_BYTES`] bytes is taken from a static
+//! pool of [`POOL_BLOCKS`] blocks (an atomic bitmap, no lock, no syscall, memory locked with
+//! the rest of the process); anything else falls through to the system allocator and is
+//! counted as a heap allocation on the real-time path. The report carries both counts, and an
+//! integration test asserts that the heap count is zero.
 
 use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
-use std::sync::atomic::{AtomicU64, Ordering};
+use std::cell::{Cell, UnsafeCell};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 
-static RT_ALLOCATIONS: AtomicU64 = AtomicU64::new(0);
+/// Blocks in the real-time pool.
+pub const POOL_BLOCKS: usize = 512;
+/// Bytes per block (alignment up to 64 is served).
+pub const POOL_BLOCK_BYTES: usize = 256;
+const POOL_ALIGN: usize = 64;
+const WORDS: usize = POOL_BLOCKS / 64;
+
+#[repr(C, align(64))]
+struct Pool(UnsafeCell<[[u8; POOL_BLOCK_BYTES]; POOL_BLOCKS]>);
+// SAFETY: each block is handed to at most one owner at a time, arbitrated by `USED`.
+unsafe impl Sync for Pool {}
+
+static POOL: Pool = Pool(UnsafeCell::new([[0; POOL_BLOCK_BYTES]; POOL_BLOCKS]));
+static USED: [AtomicU64; WORDS] = [const { AtomicU64::new(0) }; WORDS];
+
+static HEAP_ON_RT_PATH: AtomicU64 = AtomicU64::new(0);
+static POOL_ON_RT_PATH: AtomicU64 = AtomicU64::new(0);
+static POOL_IN_USE: AtomicU64 = AtomicU64::new(0);
+static POOL_HIGH_WATER: AtomicU64 = AtomicU64::new(0);
+static ABORT_ON_RT_HEAP: AtomicBool = AtomicBool::new(false);
 
 thread_local! {
     static ON_RT_PATH: Cell<bool> = const { Cell::new(false) };
 }
 
-/// The system allocator, counting allocations made on the real-time path.
-pub struct CountingAllocator;
-
-fn note() {
+fn on_rt_path() -> bool {
     // try_with: during thread teardown the flag may be gone; that is never the loop.
-    if ON_RT_PATH.try_with(|f| f.get()).unwrap_or(false) {
-        RT_ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+    ON_RT_PATH.try_with(|f| f.get()).unwrap_or(false)
+}
+
+fn pool_base() -> *mut u8 {
+    POOL.0.get().cast::<u8>()
+}
+
+fn in_pool(ptr: *mut u8) -> bool {
+    let base = pool_base() as usize;
+    let p = ptr as usize;
+    p >= base && p < base + POOL_BLOCKS * POOL_BLOCK_BYTES
+}
+
+fn pool_alloc(layout: Layout) -> Option<*mut u8> {
+    if layout.size() > POOL_BLOCK_BYTES || layout.align() > POOL_ALIGN {
+        return None;
+    }
+    for (w, word) in USED.iter().enumerate() {
+        let mut current = word.load(Ordering::Relaxed);
+        while current != u64::MAX {
+            let bit = (!current).trailing_zeros() as usize;
+            match word.compare_exchange_weak(
+                current,
+                current | (1 << bit),
+                Ordering::Acquire,
+                Ordering::Relaxed,
+            ) {
+                Ok(_) => {
+                    let in_use = POOL_IN_USE.fetch_add(1, Ordering::Relaxed) + 1;
+                    POOL_HIGH_WATER.fetch_max(in_use, Ordering::Relaxed);
+                    let index = w * 64 + bit;
+                    // SAFETY: index < POOL_BLOCKS, so the offset stays inside the static pool.
+                    return Some(unsafe { pool_base().add(index * POOL_BLOCK_BYTES) });
+                }
+                Err(now) => current = now,
+            }
+        }
+    }
+    None
+}
+
+fn pool_free(ptr: *mut u8) {
+    let index = (ptr as usize - pool_base() as usize) / POOL_BLOCK_BYTES;
+    USED[index / 64].fetch_and(!(1u64 << (index % 64)), Ordering::Release);
+    POOL_IN_USE.fetch_sub(1, Ordering::Relaxed);
+}
+
+fn note_heap() {
+    HEAP_ON_RT_PATH.fetch_add(1, Ordering::Relaxed);
+    if ABORT_ON_RT_HEAP.load(Ordering::Relaxed) {
+        std::process::abort();
     }
 }
 
-// SAFETY: delegates every call to the system allocator unchanged; only counts.
+/// The system allocator, with the real-time pool and counters described in the module docs.
+pub struct CountingAllocator;
+
+// SAFETY: pool blocks are exclusively owned between alloc and dealloc (atomic bitmap); every
+// other request is forwarded to the system allocator unchanged.
 unsafe impl GlobalAlloc for CountingAllocator {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        note();
+        if on_rt_path() {
+            if let Some(p) = pool_alloc(layout) {
+                POOL_ON_RT_PATH.fetch_add(1, Ordering::Relaxed);
+                return p;
+            }
+            note_heap();
+        }
         System.alloc(layout)
     }
+
     unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        System.dealloc(ptr, layout)
+        if in_pool(ptr) {
+            pool_free(ptr);
+        } else {
+            System.dealloc(ptr, layout)
+        }
     }
+
     unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
-        note();
-        System.alloc_zeroed(layout)
+        let p = self.alloc(layout);
+        if in_pool(p) {
+            p.write_bytes(0, layout.size());
+            p
+        } else if p.is_null() {
+            p
+        } else {
+            // `alloc` went to the system allocator; zero it ourselves to keep one path.
+            p.write_bytes(0, layout.size());
+            p
+        }
     }
+
     unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        note();
+        if in_pool(ptr) {
+            if new_size <= POOL_BLOCK_BYTES {
+                return ptr;
+            }
+            let Ok(new_layout) = Layout::from_size_align(new_size, layout.align()) else {
+                return core::ptr::null_mut();
+            };
+            let p = self.alloc(new_layout);
+            if !p.is_null() {
+                core::ptr::copy_nonoverlapping(ptr, p, layout.size());
+                pool_free(ptr);
+            }
+            return p;
+        }
+        if on_rt_path() {
+            note_heap();
+        }
         System.realloc(ptr, layout, new_size)
     }
 }
@@ -47,7 +161,7 @@ unsafe impl GlobalAlloc for CountingAllocator {
 pub struct RtSection(());
 
 impl RtSection {
-    /// Starts counting this thread's allocations.
+    /// Starts pooling and counting this thread's allocations.
     pub fn enter() -> Self {
         ON_RT_PATH.with(|f| f.set(true));
         Self(())
@@ -60,8 +174,38 @@ impl Drop for RtSection {
     }
 }
 
-/// Allocations counted on the real-time path so far (only meaningful where
-/// [`CountingAllocator`] is the global allocator).
-pub fn rt_allocations() -> u64 {
-    RT_ALLOCATIONS.load(Ordering::Relaxed)
+/// Makes the first system-heap allocation on the real-time path abort the process, so a
+/// debugger shows where it came from (`ARMLOOP_ABORT_ON_RT_ALLOC=1` for the controller).
+pub fn abort_on_rt_heap_allocation(enabled: bool) {
+    ABORT_ON_RT_HEAP.store(enabled, Ordering::Relaxed);
+}
+
+/// Touches every pool page so that the loop never page-faults on it.
+pub fn prefault_pool() {
+    for i in 0..POOL_BLOCKS {
+        // SAFETY: volatile read inside the static pool.
+        unsafe {
+            core::ptr::read_volatile(pool_base().add(i * POOL_BLOCK_BYTES));
+        }
+    }
+}
+
+/// Counters of the real-time path.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub struct RtAllocStats {
+    /// Allocations that went to the system heap while on the real-time path (must be 0).
+    pub heap: u64,
+    /// Allocations served by the preallocated pool (iceoryx2's per-sample state).
+    pub pool: u64,
+    /// Most pool blocks in use at once.
+    pub pool_high_water: u64,
+}
+
+/// The counters so far (meaningful only where [`CountingAllocator`] is the global allocator).
+pub fn rt_alloc_stats() -> RtAllocStats {
+    RtAllocStats {
+        heap: HEAP_ON_RT_PATH.load(Ordering::Relaxed),
+        pool: POOL_ON_RT_PATH.load(Ordering::Relaxed),
+        pool_high_water: POOL_HIGH_WATER.load(Ordering::Relaxed),
+    }
 }

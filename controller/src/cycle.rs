@@ -87,6 +87,11 @@ impl ControllerCycle {
         self.estimator.describe()
     }
 
+    /// Notes every received sensor frame's sequence number (gap counting).
+    pub fn observe_sequence(&mut self, sequence: u64) {
+        self.watchdog.observe_sequence(sequence);
+    }
+
     /// The sensor watchdog (counts, fault).
     pub fn watchdog(&self) -> &SensorWatchdog {
         &self.watchdog

@@ -51,6 +51,9 @@ fn run(cli: Cli) -> Result<bool, ControllerError> {
 }
 
 fn main() -> ExitCode {
+    controller::alloc_guard::abort_on_rt_heap_allocation(
+        std::env::var_os("ARMLOOP_ABORT_ON_RT_ALLOC").is_some(),
+    );
     match run(Cli::parse()) {
         Ok(true) => ExitCode::SUCCESS,
         Ok(false) => ExitCode::from(3),

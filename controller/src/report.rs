@@ -31,8 +31,12 @@ pub struct IpcSummary {
 pub struct RtSummary {
     #[serde(flatten)]
     pub obtained: RtReport,
-    /// Heap allocations made by the loop thread after start-up (must be 0).
+    /// System-heap allocations made by the loop thread after start-up (must be 0).
     pub allocations_in_loop: u64,
+    /// iceoryx2's per-sample allocations served by the preallocated real-time pool.
+    pub pool_allocations_in_loop: u64,
+    /// Most pool blocks in use at once.
+    pub pool_high_water: u64,
     pub host: HostFacts,
 }
 
@@ -49,6 +53,8 @@ pub struct SafetySummary {
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct ControllerReport {
     pub source: String,
+    /// This process's id (the launcher checks that controller and plant are separate processes).
+    pub pid: u32,
     pub scenario: String,
     pub law: String,
     pub velocity_estimator: String,

@@ -1,7 +1,7 @@
 //! The controller daemon's loop: channels, real-time set-up, the absolute-time schedule, and
 //! the per-cycle sequence read newest sensor → cycle → publish command → record.
 
-use crate::alloc_guard::{rt_allocations, RtSection};
+use crate::alloc_guard::{prefault_pool, rt_alloc_stats, RtSection};
 use crate::cycle::ControllerCycle;
 use crate::error::ControllerError;
 use crate::joint_reference::joint_reference;
@@ -151,7 +151,8 @@ pub fn run_controller(
     let mut cycles = 0u64;
     let mut sensor_frames = 0u64;
     let mut command_frames_lost = 0u64;
-    let allocations_before = rt_allocations();
+    prefault_pool();
+    let allocations_before = rt_alloc_stats();
     let end_reason = {
         let _rt = RtSection::enter();
         loop {
@@ -166,8 +167,13 @@ pub fn run_controller(
             }
             // 1. The newest sensor frame (older ones queued behind it are superseded).
             let mut newest = pending.take();
+            if let Some(f) = newest.as_ref() {
+                cycle.observe_sequence(f.header.sequence);
+            }
             while let Ok(Some(s)) = sensors.receive() {
-                newest = Some(*s.payload());
+                let f = *s.payload();
+                cycle.observe_sequence(f.header.sequence);
+                newest = Some(f);
             }
             let read_ns = clock.now_ns();
             // 2. Safety, law.
@@ -226,7 +232,9 @@ pub fn run_controller(
             }
         }
     };
-    let allocations_in_loop = rt_allocations() - allocations_before;
+    let after = rt_alloc_stats();
+    let allocations_in_loop = after.heap - allocations_before.heap;
+    let pool_allocations_in_loop = after.pool - allocations_before.pool;
 
     // Leave the arm braked: a few BRAKE commands on the schedule, then go.
     for _ in 0..STOP_CYCLES {
@@ -253,6 +261,7 @@ pub fn run_controller(
     let wd = cycle.watchdog();
     Ok(ControllerReport {
         source: "controller".to_string(),
+        pid: std::process::id(),
         scenario: scenario.name.clone(),
         law: cycle.law_name().to_string(),
         velocity_estimator: cycle.estimator_name(),
@@ -275,6 +284,8 @@ pub fn run_controller(
         rt: RtSummary {
             obtained: rt,
             allocations_in_loop,
+            pool_allocations_in_loop,
+            pool_high_water: after.pool_high_water,
             host,
         },
         safety: SafetySummary {

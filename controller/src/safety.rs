@@ -3,7 +3,7 @@
 //! (Issue 5 extends this with the dead-man's handle, force, deadline and limit checks.)
 
 use armloop_rt::{Event, EventLog};
-use ipc_types::SensorFrame;
+use ipc_types::{sensor_status, SensorFrame};
 
 /// What the watchdog found this cycle.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -22,10 +22,11 @@ pub struct SensorWatchdog {
     stale_limit_cycles: u32,
     invalid_limit: u32,
     last_sequence: u64,
+    last_observed: u64,
     cycles_without_new: u32,
     invalid_in_a_row: u32,
     fault: Option<&'static str>,
-    /// Frames missing from the sequence.
+    /// Frames missing from the sequence (see [`SensorWatchdog::observe_sequence`]).
     pub frames_lost: u64,
     /// Frames rejected by validation.
     pub invalid_frames: u64,
@@ -43,6 +44,7 @@ impl SensorWatchdog {
             stale_limit_cycles: stale_limit_cycles.max(1),
             invalid_limit: invalid_limit.max(1),
             last_sequence: 0,
+            last_observed: 0,
             cycles_without_new: 0,
             invalid_in_a_row: 0,
             fault: None,
@@ -55,6 +57,17 @@ impl SensorWatchdog {
     /// The latched fault's kind, if any.
     pub fn fault(&self) -> Option<&'static str> {
         self.fault
+    }
+
+    /// Counts sequence gaps over every frame received (also those superseded by a newer one in
+    /// the same cycle, which are not lost). Call for each frame in arrival order.
+    pub fn observe_sequence(&mut self, sequence: u64) {
+        if self.last_observed != 0 && sequence > self.last_observed + 1 {
+            self.frames_lost += sequence - self.last_observed - 1;
+        }
+        if sequence > self.last_observed {
+            self.last_observed = sequence;
+        }
     }
 
     /// Sequence number of the newest accepted frame.
@@ -93,12 +106,17 @@ impl SensorWatchdog {
                 }
                 Ok(()) if f.header.sequence > self.last_sequence => {
                     self.invalid_in_a_row = 0;
-                    if self.last_sequence != 0 && f.header.sequence > self.last_sequence + 1 {
-                        self.frames_lost += f.header.sequence - self.last_sequence - 1;
-                    }
                     self.last_sequence = f.header.sequence;
                     self.cycles_without_new = 0;
                     verdict = SensorVerdict::Fresh;
+                    // The drive latched a brake of its own (our commands went stale or were
+                    // rejected): stop too, rather than command into a held arm.
+                    if f.has(sensor_status::BRAKED)
+                        && (f.has(sensor_status::COMMAND_STALE) || f.has(sensor_status::INVALID_COMMANDS))
+                    {
+                        self.latch("plant_braked", "the plant reports a latched brake (stale or invalid commands)", 0.0, now_ns, events);
+                        return SensorVerdict::Fault;
+                    }
                 }
                 Ok(()) => {}
             }
@@ -140,12 +158,28 @@ mod tests {
     }
 
     #[test]
+    fn a_plant_side_brake_latches_a_fault() {
+        let mut w = SensorWatchdog::new(10, 2);
+        let mut ev = EventLog::with_capacity(8);
+        let mut f = frame(1);
+        f.status = sensor_status::BRAKED | sensor_status::WAITING_FOR_COMMAND;
+        assert_eq!(w.check(Some(&f), 0, &mut ev), SensorVerdict::Fresh, "waiting for the first command is normal");
+        let mut f = frame(2);
+        f.status = sensor_status::BRAKED | sensor_status::COMMAND_STALE;
+        assert_eq!(w.check(Some(&f), 1, &mut ev), SensorVerdict::Fault);
+        assert_eq!(ev.events()[0].kind, "plant_braked");
+    }
+
+    #[test]
     fn gaps_are_counted_and_invalid_frames_in_a_row_fault() {
         let mut w = SensorWatchdog::new(10, 2);
         let mut ev = EventLog::with_capacity(8);
-        w.check(Some(&frame(1)), 0, &mut ev);
-        w.check(Some(&frame(5)), 1, &mut ev);
-        assert_eq!(w.frames_lost, 3);
+        for seq in [1, 2, 3, 7] {
+            w.observe_sequence(seq);
+        }
+        w.check(Some(&frame(3)), 0, &mut ev);
+        w.check(Some(&frame(7)), 1, &mut ev);
+        assert_eq!(w.frames_lost, 3, "4, 5, 6 never arrived; 2 was only superseded");
         let mut bad = frame(6);
         bad.q[0] = f64::NAN;
         assert_eq!(w.check(Some(&bad), 2, &mut ev), SensorVerdict::Held);

@@ -9,6 +9,7 @@
 mod error;
 mod frames;
 mod header;
+mod peers;
 mod service;
 mod validate;
 
@@ -16,6 +17,7 @@ pub use error::{FrameError, IpcError};
 pub use frames::{
     command_flags, sensor_status, CommandFrame, CommandMode, SensorFrame, TelemetryFrame,
 };
+pub use peers::{cleanup_dead_nodes, list_nodes, live_peers, PeerNode};
 pub use header::{FrameHeader, PROTOCOL_VERSION};
 pub use service::{
     create_node, open_service, service_name, validate_arm_name, ArmChannels, Frame,

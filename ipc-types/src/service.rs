@@ -99,7 +99,7 @@ pub fn service_name(arm: &str, kind: ServiceKind) -> String {
 
 /// The one iceoryx2 configuration every armloop process uses (built in code, so that no
 /// config file on the host can make two processes disagree).
-fn armloop_config() -> Config {
+pub(crate) fn armloop_config() -> Config {
     let mut config = Config::default();
     if let Ok(prefix) = FileName::new(b"armloop_") {
         config.global.prefix = prefix;

@@ -6,6 +6,7 @@ pub mod emulator;
 pub mod encoder;
 pub mod error;
 pub mod replay;
+pub mod report;
 pub mod rigid_arm;
 
 pub use emulator::EmulatedArm;

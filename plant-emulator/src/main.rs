@@ -2,10 +2,10 @@
 //! model check (`replay`).
 
 use clap::{Parser, Subcommand};
-use hw_driver::{run_driver, DriverConfig, DriverReport};
+use hw_driver::{run_driver, DriverConfig};
+use plant_emulator::report::{PlantReport, PlantTruth};
 use plant_emulator::{replay, EmulatedArm, PlantError};
 use scenarios::Scenario;
-use serde::Serialize;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -47,24 +47,6 @@ enum Command {
     },
 }
 
-#[derive(Serialize)]
-struct PlantTruth {
-    model: String,
-    periods_integrated: u64,
-    final_q: [f64; 2],
-    final_dq: [f64; 2],
-}
-
-#[derive(Serialize)]
-struct PlantReport<'a> {
-    source: &'static str,
-    scenario: &'a str,
-    arm_name: &'a str,
-    period_us: u64,
-    driver: &'a DriverReport,
-    plant: PlantTruth,
-}
-
 fn run(scenario: Option<PathBuf>, out: Option<PathBuf>, max_ticks: Option<u64>) -> Result<(), PlantError> {
     let scenario = match scenario {
         Some(p) => Scenario::load(&p)?,
@@ -77,19 +59,20 @@ fn run(scenario: Option<PathBuf>, out: Option<PathBuf>, max_ticks: Option<u64>) 
         arm_name: scenario.arm_name.clone(),
         role: "plant-emulator".to_string(),
         period_ns,
-        command_timeout_ns: u64::from(scenario.plant.command_timeout_periods) * period_ns,
-        invalid_command_limit: scenario.plant.command_timeout_periods,
+        command_timeout_ns: scenario.plant.command_timeout_ns(period_ns),
+        invalid_command_limit: 3,
         rt: scenario.rt.plant.clone(),
         max_ticks,
     };
     let report = run_driver(&mut hw, &cfg, &stop)?;
     let state = hw.plant().state();
     let full = PlantReport {
-        source: "plant",
-        scenario: &scenario.name,
-        arm_name: &scenario.arm_name,
+        source: "plant".to_string(),
+        pid: std::process::id(),
+        scenario: scenario.name.clone(),
+        arm_name: scenario.arm_name.clone(),
         period_us: scenario.timing.period_us,
-        driver: &report,
+        driver: report,
         plant: PlantTruth {
             model: format!("{:?}", scenario.plant.model),
             periods_integrated: hw.periods,

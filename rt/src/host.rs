@@ -25,7 +25,14 @@ pub fn kernel_preempt_model() -> String {
                 let end = s[start..].find(')')?;
                 Some(s[start + 1..start + end].to_string())
             })
-            .unwrap_or_else(|| "mode unknown".to_string());
+            .or_else(|| {
+                // Without debugfs, a `preempt=` boot parameter still names the mode.
+                std::fs::read_to_string("/proc/cmdline").ok().and_then(|c| {
+                    c.split_whitespace()
+                        .find_map(|w| w.strip_prefix("preempt=").map(str::to_string))
+                })
+            })
+            .unwrap_or_else(|| "mode unknown: no debugfs, no preempt= boot parameter".to_string());
         return format!("PREEMPT_DYNAMIC({mode})");
     }
     if version.contains("PREEMPT") {

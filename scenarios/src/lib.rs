@@ -15,5 +15,5 @@ pub use builtin::{builtin_arm, builtin_scenario, BUILTIN_ARMS, BUILTIN_SCENARIOS
 pub use error::ScenarioError;
 pub use schema::{
     ControllerConfig, LawKind, Method1Config, PlantConfig, PlantModel, RtSection, SafetyConfig, Scenario,
-    TimingConfig, TrajectoryConfig, VelocityEstimatorConfig,
+    TimingConfig, TrajectoryConfig, VelocityEstimatorConfig, MIN_DEFAULT_COMMAND_TIMEOUT_NS,
 };

@@ -222,16 +222,30 @@ pub struct PlantConfig {
     pub substeps: u32,
     /// Encoder counts per revolution (980 on the Micro-Box rig: 245 ppr × 4).
     pub encoder_counts_per_rev: u32,
-    /// Brake if no fresh command arrived within this many periods.
-    #[serde(default = "default_command_timeout")]
-    pub command_timeout_periods: u32,
+    /// Brake if no fresh command arrived within this many periods. Absent: 3 periods, but
+    /// never less than [`MIN_DEFAULT_COMMAND_TIMEOUT_NS`] (see [`PlantConfig::command_timeout_ns`]).
+    #[serde(default)]
+    pub command_timeout_periods: Option<u32>,
+}
+
+/// The shortest default command timeout (10 ms). This host's hypervisor stalls a process for
+/// 3-6 ms every few hundred ms (MACHINE-NOTES.md); at 1 kHz a 3-period timeout would brake the
+/// arm on most runs without anything being wrong. An explicit `command_timeout_periods` is
+/// taken as given.
+pub const MIN_DEFAULT_COMMAND_TIMEOUT_NS: u64 = 10_000_000;
+
+impl PlantConfig {
+    /// The command timeout in ns for a period of `period_ns`.
+    pub fn command_timeout_ns(&self, period_ns: u64) -> u64 {
+        match self.command_timeout_periods {
+            Some(n) => u64::from(n) * period_ns,
+            None => (3 * period_ns).max(MIN_DEFAULT_COMMAND_TIMEOUT_NS),
+        }
+    }
 }
 
 fn default_substeps() -> u32 {
     10
-}
-fn default_command_timeout() -> u32 {
-    3
 }
 
 /// `[safety]`: controller-side watchdog limits.

@@ -261,8 +261,10 @@ fn validate_plant(p: &PlantConfig, file: &str) -> Result<(), ScenarioError> {
     if p.encoder_counts_per_rev < 4 {
         return Err(invalid(file, "plant.encoder_counts_per_rev", p.encoder_counts_per_rev, "must be >= 4 counts per revolution"));
     }
-    if !(1..=1000).contains(&p.command_timeout_periods) {
-        return Err(invalid(file, "plant.command_timeout_periods", p.command_timeout_periods, "must be 1..=1000 periods"));
+    if let Some(n) = p.command_timeout_periods {
+        if !(1..=1000).contains(&n) {
+            return Err(invalid(file, "plant.command_timeout_periods", n, "must be 1..=1000 periods"));
+        }
     }
     Ok(())
 }

@@ -1,0 +1,26 @@
+//! `plant-report.json`: the driver side of a run plus the plant's own truth.
+
+use hw_driver::DriverReport;
+use serde::{Deserialize, Serialize};
+
+/// The plant's true state (not what the sensors said).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct PlantTruth {
+    pub model: String,
+    pub periods_integrated: u64,
+    pub final_q: [f64; 2],
+    pub final_dq: [f64; 2],
+}
+
+/// The whole plant report.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct PlantReport {
+    pub source: String,
+    /// This process's id.
+    pub pid: u32,
+    pub scenario: String,
+    pub arm_name: String,
+    pub period_us: u64,
+    pub driver: DriverReport,
+    pub plant: PlantTruth,
+}
