@@ -10,6 +10,11 @@ use crate::schema::{
 use arm_model::ArmParams;
 use std::path::Path;
 
+/// toml's messages span several lines (with a source excerpt); a scenario error is one line.
+fn one_line(text: &str) -> String {
+    text.split_whitespace().collect::<Vec<_>>().join(" ")
+}
+
 fn invalid(file: &str, field: &str, value: impl ToString, allowed: &str) -> ScenarioError {
     ScenarioError::Invalid {
         file: file.to_string(),
@@ -51,7 +56,7 @@ impl Scenario {
     pub fn from_toml_str(text: &str, file: &str, base: &Path) -> Result<Scenario, ScenarioError> {
         let mut table: toml::Table = toml::from_str(text).map_err(|e| ScenarioError::Syntax {
             file: file.to_string(),
-            reason: e.to_string(),
+            reason: one_line(&e.to_string()),
         })?;
         let arm = match table.remove("arm") {
             None => {
@@ -72,7 +77,7 @@ impl Scenario {
                 .try_into()
                 .map_err(|e: toml::de::Error| ScenarioError::Syntax {
                     file: file.to_string(),
-                    reason: e.to_string(),
+                    reason: one_line(&e.to_string()),
                 })?;
         scenario.validate(file)?;
         Ok(scenario)
@@ -139,7 +144,7 @@ fn ipc_name_ok(s: &str) -> bool {
 fn resolve_arm(v: toml::Value, file: &str, base: &Path) -> Result<ArmParams, ScenarioError> {
     let arm_err = |reason: String| ScenarioError::Arm {
         file: file.to_string(),
-        reason,
+        reason: one_line(&reason),
     };
     match v {
         toml::Value::String(s) => {

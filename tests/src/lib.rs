@@ -1,1 +1,117 @@
-//! integration tests live in tests/tests/
+//! Helpers for the integration tests in `tests/tests/`: build and locate the real binaries,
+//! run the tests one at a time (they share the host's iceoryx2 namespace and its two CPUs),
+//! scratch folders and JSON reading.
+
+use std::fs::File;
+use std::os::unix::io::AsRawFd;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+use std::sync::OnceLock;
+
+/// The workspace root.
+pub fn workspace_root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .map(Path::to_path_buf)
+        .unwrap_or_else(|| PathBuf::from(".."))
+}
+
+fn target_dir() -> PathBuf {
+    std::env::var_os("CARGO_TARGET_DIR")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| workspace_root().join("target"))
+}
+
+/// Builds `armloop`, `controller` and `plant-emulator` in release mode once per test process
+/// and returns the folder holding them. Release, because these tests run the real-time loops.
+pub fn binaries() -> &'static Path {
+    static DIR: OnceLock<PathBuf> = OnceLock::new();
+    DIR.get_or_init(|| {
+        let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
+        let status = Command::new(cargo)
+            .current_dir(workspace_root())
+            .args([
+                "build",
+                "--release",
+                "--quiet",
+                "-p",
+                "tools",
+                "-p",
+                "controller",
+                "-p",
+                "plant-emulator",
+            ])
+            .status()
+            .expect("cannot run cargo to build the binaries");
+        assert!(status.success(), "building the binaries failed: {status}");
+        target_dir().join("release")
+    })
+}
+
+/// Path of one built binary.
+pub fn bin(name: &str) -> PathBuf {
+    binaries().join(name)
+}
+
+/// Holds an exclusive lock so that tests that start daemons run one at a time, across test
+/// threads and test processes (cargo test, nextest) alike.
+pub struct Serial(#[allow(dead_code)] File);
+
+/// Takes the integration-test lock (blocks until the previous test released it).
+pub fn serial() -> Serial {
+    let path = target_dir().join("armloop-integration.lock");
+    let _ = std::fs::create_dir_all(target_dir());
+    let f = File::create(&path).expect("cannot create the test lock file");
+    // SAFETY: flock on a file descriptor we own; released when the file is closed.
+    let rc = unsafe { libc::flock(f.as_raw_fd(), libc::LOCK_EX) };
+    assert_eq!(rc, 0, "flock failed");
+    Serial(f)
+}
+
+/// A fresh, empty scratch folder under the target dir, named after the test.
+pub fn scratch(name: &str) -> PathBuf {
+    let dir = target_dir().join("armloop-tests").join(name);
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("cannot create the scratch folder");
+    dir
+}
+
+/// Runs `armloop` with `args` and returns its output.
+pub fn armloop(args: &[&str]) -> Output {
+    Command::new(bin("armloop"))
+        .args(args)
+        .env("ARMLOOP_BIN_DIR", binaries())
+        .output()
+        .expect("cannot start armloop")
+}
+
+/// Reads a JSON file.
+pub fn read_json(path: &Path) -> serde_json::Value {
+    let text = std::fs::read_to_string(path)
+        .unwrap_or_else(|e| panic!("cannot read {}: {e}", path.display()));
+    serde_json::from_str(&text).unwrap_or_else(|e| panic!("{} is not JSON: {e}", path.display()))
+}
+
+/// A number at a JSON path like `tracking.rms_error_m`.
+pub fn num(v: &serde_json::Value, path: &str) -> f64 {
+    let mut cur = v;
+    for key in path.split('.') {
+        cur = cur
+            .get(key)
+            .unwrap_or_else(|| panic!("summary has no `{path}` (missing `{key}`)"));
+    }
+    cur.as_f64()
+        .unwrap_or_else(|| panic!("`{path}` is not a number: {cur}"))
+}
+
+/// The built-in default scenario with `arm_name` replaced, written into `dir`.
+pub fn default_scenario_with_arm(dir: &Path, arm: &str) -> PathBuf {
+    let text = std::fs::read_to_string(workspace_root().join("scenarios/default.toml"))
+        .expect("cannot read scenarios/default.toml");
+    let text = text
+        .replacen("arm = \"builtin:microbox\"", "arm = \"builtin:microbox\"", 1)
+        .replacen("arm_name = \"arm0\"", &format!("arm_name = \"{arm}\""), 1);
+    let path = dir.join("scenario.toml");
+    std::fs::write(&path, text).expect("cannot write the scenario");
+    path
+}
