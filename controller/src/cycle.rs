@@ -1,13 +1,14 @@
 //! One controller cycle as plain logic: sensor frame in, command out. The daemon's loop and
 //! the offline simulator both run exactly this; it allocates nothing.
 
-use crate::laws::{Law, LawInput};
+use crate::actuator::Actuator;
+use crate::laws::{Law, LawError, LawInput};
 use crate::safety::{SensorVerdict, SensorWatchdog};
 use crate::trajectory::Trajectory;
 use crate::velocity::VelocityEstimator;
 use arm_model::{Arm, Vec2};
 use armloop_rt::{Event, EventLog};
-use ipc_types::{command_flags, sensor_status, SensorFrame};
+use ipc_types::{command_flags, sensor_status, CommandMode, SensorFrame};
 use scenarios::Scenario;
 
 /// What one cycle decided, and what telemetry records of it.
@@ -15,6 +16,10 @@ use scenarios::Scenario;
 pub struct CycleOutput {
     /// Joint torques to command (N m); zero when braking.
     pub tau: Vec2,
+    /// How the command frame's actuation reads (joint torques or motor currents).
+    pub mode: CommandMode,
+    /// Motor values for [`CommandMode::MotorCurrent`] (A), else zero.
+    pub motor: [f64; 4],
     /// [`command_flags`] to send.
     pub flags: u32,
     /// Measured joint angles used (rad).
@@ -45,12 +50,14 @@ pub struct ControllerCycle {
     arm: Arm,
     law: Law,
     trajectory: Trajectory,
+    actuator: Actuator,
     estimator: VelocityEstimator,
     watchdog: SensorWatchdog,
     period_s: f64,
     last: Option<SensorFrame>,
     last_used_sequence: u64,
     law_fault: bool,
+    law_fault_kind: &'static str,
 }
 
 impl ControllerCycle {
@@ -62,6 +69,7 @@ impl ControllerCycle {
         Some(Self {
             law,
             trajectory: Trajectory::from_config(&s.trajectory),
+            actuator: Actuator::new(&s.controller.actuator),
             estimator: VelocityEstimator::new(&s.controller.velocity),
             watchdog: SensorWatchdog::new(s.safety.sensor_stale_cycles, s.safety.invalid_frame_limit),
             period_s: s.timing.period_ns() as f64 * 1e-9,
@@ -69,6 +77,7 @@ impl ControllerCycle {
             last: None,
             last_used_sequence: 0,
             law_fault: false,
+            law_fault_kind: "reference_unreachable",
         })
     }
 
@@ -82,6 +91,16 @@ impl ControllerCycle {
         self.law.name()
     }
 
+    /// The law's name with its variant (e.g. which WOB nominal inertia).
+    pub fn law_description(&self) -> String {
+        self.law.describe()
+    }
+
+    /// The actuator interface's description.
+    pub fn actuator_description(&self) -> String {
+        self.actuator.describe()
+    }
+
     /// The velocity estimator's description.
     pub fn estimator_name(&self) -> String {
         self.estimator.describe()
@@ -92,6 +111,11 @@ impl ControllerCycle {
         self.watchdog.observe_sequence(sequence);
     }
 
+    /// The plant process died: latch the fault now (takes effect from this cycle on).
+    pub fn peer_died(&mut self, now_ns: u64, events: &mut EventLog) {
+        self.watchdog.peer_died(now_ns, events);
+    }
+
     /// The sensor watchdog (counts, fault).
     pub fn watchdog(&self) -> &SensorWatchdog {
         &self.watchdog
@@ -100,7 +124,7 @@ impl ControllerCycle {
     /// The latched fault, if any.
     pub fn fault(&self) -> Option<&'static str> {
         if self.law_fault {
-            Some("reference_unreachable")
+            Some(self.law_fault_kind)
         } else {
             self.watchdog.fault()
         }
@@ -128,50 +152,69 @@ impl ControllerCycle {
             }
         }
         let reference = self.trajectory.sample(t_s);
+        let x_ref = reference.tip(&self.arm);
         let Some(used) = self.last else {
-            return self.braking(Vec2::zeros(), reference.p, None, fresh);
+            return self.braking(Vec2::zeros(), x_ref, None, fresh);
         };
         let q = Vec2::new(used.q[0], used.q[1]);
         if verdict == SensorVerdict::Fault || self.law_fault {
-            return self.braking(q, reference.p, Some(&used), fresh);
+            return self.braking(q, x_ref, Some(&used), fresh);
         }
         let input = LawInput {
+            t_s,
             q,
             dq: self.estimator.estimate(),
             reference,
         };
         match self.law.step(&input, self.period_s) {
-            Ok(out) => CycleOutput {
-                tau: out.tau,
-                flags: command_flags::ENABLE,
-                q,
-                dq: input.dq,
-                q_ref: out.q_ref,
-                x: self.arm.forward(q),
-                x_ref: reference.p,
-                sensor_sequence: used.header.sequence,
-                sensor_status: used.status,
-                sensor_sample_ns: used.header.sample_time_ns,
-                round_trip_ns: used.round_trip_ns,
-                fresh,
-            },
-            Err(_) => {
+            Ok(out) => {
+                let act = self.actuator.command(out.tau);
+                CycleOutput {
+                    tau: out.tau,
+                    mode: act.mode,
+                    motor: act.motor,
+                    flags: command_flags::ENABLE,
+                    q,
+                    dq: input.dq,
+                    q_ref: out.q_ref,
+                    x: self.arm.forward(q),
+                    x_ref,
+                    sensor_sequence: used.header.sequence,
+                    sensor_status: used.status,
+                    sensor_sample_ns: used.header.sample_time_ns,
+                    round_trip_ns: used.round_trip_ns,
+                    fresh,
+                }
+            }
+            Err(e) => {
                 self.law_fault = true;
+                let reason = match e {
+                    LawError::Unreachable(_) => {
+                        "the reference left the workspace (IK failed); braking"
+                    }
+                    LawError::Singular { .. } => {
+                        self.law_fault_kind = "singular_pose";
+                        "a Cartesian law reached a singular pose (q2 = 0 or pi: no M_x); braking"
+                    }
+                };
                 events.push(Event {
                     t_ns: now_ns,
                     source: "controller",
                     kind: "limit_exceeded",
-                    reason: "the reference left the workspace (IK failed); braking",
+                    reason,
                     value: t_s,
                 });
-                self.braking(q, reference.p, Some(&used), fresh)
+                self.braking(q, x_ref, Some(&used), fresh)
             }
         }
     }
 
     fn braking(&self, q: Vec2, x_ref: Vec2, used: Option<&SensorFrame>, fresh: bool) -> CycleOutput {
+        let act = self.actuator.command(Vec2::zeros());
         CycleOutput {
             tau: Vec2::zeros(),
+            mode: act.mode,
+            motor: act.motor,
             flags: command_flags::BRAKE,
             q,
             dq: self.estimator.estimate(),

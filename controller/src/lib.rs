@@ -3,11 +3,14 @@
 //! locking or writing files on the loop path. Laws, trajectories and estimators are plain
 //! library code with a `step`, shared with the offline simulator.
 
+pub mod actuator;
 pub mod alloc_guard;
 pub mod cycle;
+pub mod deadline;
 pub mod error;
 pub mod joint_reference;
 pub mod laws;
+pub mod limits;
 pub mod report;
 pub mod runtime;
 pub mod safety;
@@ -15,7 +18,9 @@ pub mod telemetry;
 pub mod timing;
 pub mod tracking;
 pub mod trajectory;
+pub mod trigger;
 pub mod velocity;
+pub mod watchdog;
 
 pub use cycle::{ControllerCycle, CycleOutput};
 pub use error::ControllerError;

@@ -8,6 +8,7 @@ use crate::joint_reference::joint_reference;
 use crate::report::{ControllerReport, IpcSummary, RtSummary, SafetySummary};
 use crate::telemetry;
 use crate::timing::ControllerTiming;
+use crate::trigger::SensorTrigger;
 use armloop_rt::{
     apply_rt_setup, Clock, EventLog, HostFacts, MonotonicClock, TerminationFlag, Ticker,
 };
@@ -33,17 +34,17 @@ pub fn check_scenario(s: &Scenario, file: &str) -> Result<ControllerCycle, Contr
         })
     })?;
     let arm = arm_model::Arm::new(&s.arm);
-    let elbow = s
-        .controller
-        .method1
-        .as_ref()
-        .map(|m| m.elbow)
-        .unwrap_or(arm_model::Elbow::Positive);
+    let elbow = s.controller.elbow();
     let duration = run_duration_s(s, &cycle);
     let steps = (duration / 1e-3).ceil() as u64;
+    // Sampling may advance a stateful trajectory (the Matsuoka oscillator): check a copy.
+    let mut trajectory = cycle.trajectory().clone();
     for k in 0..=steps {
         let t = (k as f64 * 1e-3).min(duration);
-        let r = cycle.trajectory().sample(t);
+        // Joint references need no IK; Cartesian ones must be reachable on the law's branch.
+        let crate::trajectory::Reference::Cartesian(r) = trajectory.sample(t) else {
+            continue;
+        };
         if let Err(e) = joint_reference(&arm, &r, elbow) {
             return Err(ControllerError::Unreachable {
                 file: file.to_string(),
@@ -64,9 +65,16 @@ pub fn run_duration_s(s: &Scenario, cycle: &ControllerCycle) -> f64 {
         .unwrap_or_else(|| cycle.trajectory().duration_s())
 }
 
-fn publisher_refused(service: String, reason: String) -> IpcError {
+fn publisher_refused(arm: &str, service: String, reason: String) -> IpcError {
     let reason = if reason.contains("ExceedsMaxSupportedPublishers") {
-        format!("another controller already commands this arm ({reason}); stop it first or use another arm_name")
+        let running: Vec<String> = ipc_types::live_peers(arm, "controller")
+            .iter()
+            .map(|p| format!("{} (pid {})", p.name, p.pid))
+            .collect();
+        format!(
+            "another controller already commands this arm: {}; stop it first or use another arm_name",
+            if running.is_empty() { "unknown process".to_string() } else { running.join(", ") }
+        )
     } else {
         reason
     };
@@ -94,7 +102,7 @@ pub fn run_controller(
     let commands = command_service
         .publisher_builder()
         .create()
-        .map_err(|e| publisher_refused(service_name(arm, ServiceKind::Command), e.to_string()))?;
+        .map_err(|e| publisher_refused(arm, service_name(arm, ServiceKind::Command), e.to_string()))?;
     let sensors = sensor_service
         .subscriber_builder()
         .create()
@@ -144,8 +152,22 @@ pub fn run_controller(
     let now = clock.now_ns();
     let anchor = first.map(|f| f.header.sample_time_ns).unwrap_or(now) + phase_ns;
     let t0 = anchor + (now.saturating_sub(anchor) / period_ns + 2) * period_ns;
+    // Sensor-triggered mode (issue 6): the plant's frames release the cycles; times count from now.
+    let sensor_mode = scenario.timing.trigger == scenarios::TriggerMode::Sensor;
+    let t0 = if sensor_mode { now } else { t0 };
     let mut ticker = Ticker::new(t0, period_ns)?;
+    let mut sensor_trigger = if sensor_mode {
+        Some(SensorTrigger::attach(&node, arm, period_ns, t0)?)
+    } else {
+        None
+    };
 
+    // A non-real-time thread watches the plant's process; the loop only reads a flag.
+    let peer = armloop_rt::PeerWatch::start("controller")?;
+    if let Some(f) = first.as_ref() {
+        peer.watch(f.header.sender_pid);
+    }
+    let my_pid = std::process::id();
     let mut pending = first;
     let mut sequence = 0u64;
     let mut cycles = 0u64;
@@ -159,7 +181,13 @@ pub fn run_controller(
             if stop.is_raised() {
                 break "terminated";
             }
-            let Some(release) = ticker.wait_next(&mut clock) else {
+            let next = match sensor_trigger.as_mut() {
+                Some(t) => t.wait_next(&mut clock, &sensors, &mut pending, |seq| {
+                    cycle.observe_sequence(seq)
+                }),
+                None => ticker.wait_next(&mut clock),
+            };
+            let Some(release) = next else {
                 continue;
             };
             if release.index >= total_cycles {
@@ -176,6 +204,9 @@ pub fn run_controller(
                 newest = Some(f);
             }
             let read_ns = clock.now_ns();
+            if peer.is_dead() && cycle.fault().is_none() {
+                cycle.peer_died(read_ns, &mut events);
+            }
             // 2. Safety, law.
             let t_s = (release.release_ns - t0) as f64 * 1e-9;
             let out = cycle.step(t_s, read_ns, newest.as_ref(), &mut events);
@@ -183,13 +214,19 @@ pub fn run_controller(
             sequence += 1;
             let mut cmd = CommandFrame::zeroed();
             cmd.header.sequence = sequence;
+            cmd.header.sender_pid = my_pid;
             cmd.header.sample_time_ns = release.woke_ns;
             cmd.header.echo_sequence = out.sensor_sequence;
             cmd.header.echo_sample_time_ns = out.sensor_sample_ns;
             cmd.flags = out.flags;
             cmd.tau = [out.tau[0], out.tau[1]];
+            cmd.mode = out.mode as u32;
+            cmd.motor = out.motor;
             cmd.header.publish_time_ns = clock.now_ns();
             let _ = commands.send_copy(cmd);
+            if let Some(t) = sensor_trigger.as_ref() {
+                t.command_sent();
+            }
             let published_ns = clock.now_ns();
             // 4. Record.
             cycles += 1;
@@ -244,11 +281,15 @@ pub fn run_controller(
         sequence += 1;
         let mut cmd = CommandFrame::zeroed();
         cmd.header.sequence = sequence;
+        cmd.header.sender_pid = my_pid;
         cmd.flags = command_flags::BRAKE;
         let now = clock.now_ns();
         cmd.header.sample_time_ns = now;
         cmd.header.publish_time_ns = now;
         let _ = commands.send_copy(cmd);
+        if let Some(t) = sensor_trigger.as_ref() {
+            t.command_sent();
+        }
     }
 
     let telemetry_dropped = sink.dropped;
@@ -270,7 +311,14 @@ pub fn run_controller(
         duration_s,
         end_reason: end_reason.to_string(),
         tracking: written.tracking,
-        timing: timing.summary(ticker.skipped_total()),
+        timing: {
+            let sensor_skipped = sensor_trigger.as_ref().map_or(0, |t| t.skipped_total());
+            // In sensor mode the ticker only paces the final brake commands: not a skip count.
+            let skipped = if sensor_mode { sensor_skipped } else { ticker.skipped_total() };
+            let mut t = timing.summary(skipped);
+            t.trigger = scenario.timing.trigger.as_str().to_string();
+            t
+        },
         ipc: IpcSummary {
             sensor_frames,
             command_frames: sequence,

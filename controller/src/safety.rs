@@ -88,6 +88,12 @@ impl SensorWatchdog {
         }
     }
 
+    /// The plant process is gone (seen by [`armloop_rt::PeerWatch`]): latch `sensor_stale` now
+    /// instead of waiting for the stale-frame limit.
+    pub fn peer_died(&mut self, now_ns: u64, events: &mut EventLog) {
+        self.latch("sensor_stale", "the plant process exited (no more sensor frames will come)", 0.0, now_ns, events);
+    }
+
     /// Judges this cycle's newest received frame (`None`: nothing new arrived).
     pub fn check(&mut self, frame: Option<&SensorFrame>, now_ns: u64, events: &mut EventLog) -> SensorVerdict {
         if self.fault.is_some() {

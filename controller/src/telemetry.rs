@@ -1,5 +1,6 @@
 //! Telemetry leaves the real-time loop through a preallocated wait-free SPSC ring; a
-//! non-real-time writer thread drains it into `telemetry.csv` and the tracking statistics.
+//! non-real-time writer thread drains it into `telemetry.csv`, the tracking statistics, and the
+//! controller's `.hlog` interval logs (one per timing figure, see [`HLOG_FIGURES`]).
 
 use crate::tracking::{TrackingStats, TrackingSummary};
 use ipc_types::TelemetryFrame;
@@ -15,6 +16,14 @@ pub const RING_FRAMES: usize = 1 << 16;
 
 /// The columns of `telemetry.csv`, one row per controller cycle.
 pub const CSV_HEADER: &str = "t_s,cycle,q1,q2,dq1,dq2,q1_ref,q2_ref,x,y,x_ref,y_ref,tau1,tau2,wakeup_latency_us,execution_us,sensor_to_command_us,round_trip_us,sensor_seq,sensor_status,command_flags";
+
+/// The controller's interval logs, one `<name>.hlog` each: wake-up latency, execution time and
+/// sensor-to-command latency (the latter once per new sensor frame, as the histograms count it).
+pub const HLOG_FIGURES: [&str; 3] = ["wakeup_latency", "execution", "sensor_to_command"];
+
+fn hlog_error(e: armloop_rt::RtError) -> std::io::Error {
+    std::io::Error::other(e.to_string())
+}
 
 /// The loop's end of the ring.
 pub struct TelemetrySink {
@@ -62,11 +71,20 @@ pub fn start(dir: Option<&Path>) -> std::io::Result<(TelemetrySink, TelemetryWri
         None => None,
     };
     let done_w = Arc::clone(&done);
+    let hlog_dir = dir.map(Path::to_path_buf);
+    let mut hlog = match hlog_dir {
+        Some(_) => Some(
+            armloop_rt::IntervalRecorder::new(&HLOG_FIGURES, armloop_rt::DEFAULT_INTERVAL_NS)
+                .map_err(hlog_error)?,
+        ),
+        None => None,
+    };
     let handle = std::thread::Builder::new()
         .name("telemetry-writer".to_string())
         .spawn(move || -> std::io::Result<WriterResult> {
             let mut stats = TrackingStats::default();
             let mut rows = 0u64;
+            let mut last_sensor_sequence = 0u64;
             loop {
                 // Read the flag before draining: everything pushed before it was set is drained.
                 let finished = done_w.load(Ordering::Acquire);
@@ -76,6 +94,15 @@ pub fn start(dir: Option<&Path>) -> std::io::Result<(TelemetrySink, TelemetryWri
                     if let Some(w) = out.as_mut() {
                         write_row(w, &f)?;
                     }
+                    if let Some(h) = hlog.as_mut() {
+                        h.record(0, f.release_ns, f.wakeup_latency_ns).map_err(hlog_error)?;
+                        h.record(1, f.release_ns, f.execution_ns).map_err(hlog_error)?;
+                        if f.sensor_sequence != 0 && f.sensor_sequence != last_sensor_sequence {
+                            h.record(2, f.release_ns, f.sensor_to_command_ns)
+                                .map_err(hlog_error)?;
+                        }
+                    }
+                    last_sensor_sequence = f.sensor_sequence;
                 }
                 if finished {
                     break;
@@ -84,6 +111,9 @@ pub fn start(dir: Option<&Path>) -> std::io::Result<(TelemetrySink, TelemetryWri
             }
             if let Some(w) = out.as_mut() {
                 w.flush()?;
+            }
+            if let (Some(h), Some(d)) = (hlog.as_mut(), hlog_dir.as_ref()) {
+                h.write_all(d, "controller").map_err(hlog_error)?;
             }
             Ok(WriterResult {
                 rows,
@@ -104,7 +134,9 @@ fn us(ns: u64) -> f64 {
     ns as f64 / 1_000.0
 }
 
-fn write_row(w: &mut impl Write, f: &TelemetryFrame) -> std::io::Result<()> {
+/// Writes one `telemetry.csv` row for `f` (the daemon's writer thread and the offline
+/// simulator write rows the same way; the header is [`CSV_HEADER`]).
+pub fn write_row(w: &mut impl Write, f: &TelemetryFrame) -> std::io::Result<()> {
     writeln!(
         w,
         "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",

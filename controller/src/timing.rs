@@ -33,6 +33,9 @@ pub struct TimingSummary {
     pub deadline_budget_us: f64,
     pub deadline_misses: u64,
     pub skipped_releases: u64,
+    /// What released the cycles: "timer" (own schedule) or "sensor" (each sensor frame).
+    #[serde(default)]
+    pub trigger: String,
 }
 
 impl ControllerTiming {
@@ -84,6 +87,7 @@ impl ControllerTiming {
             deadline_budget_us: self.budget_ns as f64 / 1_000.0,
             deadline_misses: self.deadline_misses,
             skipped_releases,
+            trigger: "timer".to_string(),
         }
     }
 }

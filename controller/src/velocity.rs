@@ -9,6 +9,8 @@ pub struct VelocityEstimator {
     kind: VelocityEstimatorConfig,
     last_q: Option<Vec2>,
     estimate: Vec2,
+    /// The observer's angle estimate (rad).
+    q_hat: Vec2,
 }
 
 impl VelocityEstimator {
@@ -18,6 +20,7 @@ impl VelocityEstimator {
             kind: kind.clone(),
             last_q: None,
             estimate: Vec2::zeros(),
+            q_hat: Vec2::zeros(),
         }
     }
 
@@ -33,6 +36,9 @@ impl VelocityEstimator {
             Some(prev) if dt > 0.0 => (q - prev) / dt,
             _ => Vec2::zeros(),
         };
+        if self.last_q.is_none() {
+            self.q_hat = q;
+        }
         self.last_q = Some(q);
         self.estimate = match self.kind {
             VelocityEstimatorConfig::BackwardDifference => raw,
@@ -42,6 +48,14 @@ impl VelocityEstimator {
                 self.estimate + alpha * (raw - self.estimate)
             }
             VelocityEstimatorConfig::Measured => measured.unwrap_or(raw),
+            VelocityEstimatorConfig::Observer { bandwidth_hz } => {
+                // Tracking observer, both poles at -w (semi-implicit Euler over dt):
+                // q_hat' = v_hat + 2 w (q − q_hat), v_hat' = w^2 (q − q_hat).
+                let w = core::f64::consts::TAU * bandwidth_hz;
+                let e = q - self.q_hat;
+                self.q_hat += dt * (self.estimate + 2.0 * w * e);
+                self.estimate + dt * w * w * e
+            }
         };
         self.estimate
     }
@@ -62,6 +76,15 @@ mod tests {
         e.step(Vec2::new(0.0, 1.0), None, 1e-3);
         let v = e.step(Vec2::new(0.002, 0.999), None, 1e-3);
         assert!((v - Vec2::new(2.0, -1.0)).norm() < 1e-9);
+    }
+
+    #[test]
+    fn the_observer_converges_to_the_slope_of_a_ramp() {
+        let mut e = VelocityEstimator::new(&VelocityEstimatorConfig::Observer { bandwidth_hz: 20.0 });
+        for k in 0..2000 {
+            e.step(Vec2::new(k as f64 * 1e-3 * 0.7, -(k as f64) * 1e-3), None, 1e-3);
+        }
+        assert!((e.estimate() - Vec2::new(0.7, -1.0)).norm() < 1e-6, "{:?}", e.estimate());
     }
 
     #[test]

@@ -173,6 +173,26 @@ impl CommandGuard {
         true
     }
 
+    /// The controller's process exited: brake now (`command_stale`), without waiting for the
+    /// timeout. Latched like any stale brake.
+    pub fn peer_died(&mut self, now_ns: u64, events: &mut EventLog) {
+        if matches!(self.state, DriveState::Running | DriveState::Braked(BrakeCause::StopRequested))
+            && self.state != DriveState::Braked(BrakeCause::CommandStale)
+        {
+            let was_running = self.state == DriveState::Running;
+            self.state = DriveState::Braked(BrakeCause::CommandStale);
+            if was_running {
+                events.push(Event {
+                    t_ns: now_ns,
+                    source: SOURCE,
+                    kind: "command_stale",
+                    reason: "the controller process exited; braking",
+                    value: 0.0,
+                });
+            }
+        }
+    }
+
     /// Decides this tick's action at `now_ns`, after all received commands were taken.
     pub fn decide(&mut self, now_ns: u64, events: &mut EventLog) -> Decision {
         if self.state == DriveState::Running
@@ -235,6 +255,16 @@ mod tests {
         g.on_command(&cmd(3, command_flags::ENABLE | command_flags::REARM), 5 * MS, &mut ev);
         assert!(matches!(g.decide(5 * MS, &mut ev), Decision::Apply(_)));
         assert_eq!(ev.events().last().map(|e| e.kind), Some("rearmed"));
+    }
+
+    #[test]
+    fn the_controllers_death_brakes_at_once() {
+        let (mut g, mut ev) = (CommandGuard::new(3 * MS, 3), log());
+        g.on_command(&cmd(1, command_flags::ENABLE), 0, &mut ev);
+        g.peer_died(MS / 2, &mut ev);
+        assert_eq!(g.decide(MS / 2, &mut ev), Decision::Brake);
+        assert_eq!(ev.events()[0].kind, "command_stale");
+        assert_eq!(g.state(), DriveState::Braked(BrakeCause::CommandStale));
     }
 
     #[test]

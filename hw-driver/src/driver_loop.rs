@@ -9,10 +9,13 @@ use crate::command_guard::{CommandGuard, Decision, DriveState};
 use crate::error::DriverError;
 use crate::hardware::{Hardware, SensorReading};
 use crate::report::DriverReport;
+use crate::timing_log::TickSample;
+use crate::options::DriverOptions;
 use armloop_rt::{
     apply_rt_setup, Clock, EventLog, LatencyHistogram, MonotonicClock, RtRequest,
     TerminationFlag, Ticker,
 };
+use ipc_types::{EventKind, EventSignal, EventWait};
 use ipc_types::{
     create_node, open_service, sensor_status, CommandFrame, IpcError, SensorFrame,
 };
@@ -36,7 +39,10 @@ pub struct DriverConfig {
     pub max_ticks: Option<u64>,
 }
 
-fn sensor_frame(r: &SensorReading, state: DriveState, invalid_in_a_row: u32) -> SensorFrame {
+/// The sensor frame (payload and status bits; header left to the caller) for a reading taken
+/// in drive state `state`. Public so that the offline simulator builds frames exactly as the
+/// driver loop does.
+pub fn sensor_frame(r: &SensorReading, state: DriveState, invalid_in_a_row: u32) -> SensorFrame {
     let mut f = SensorFrame::zeroed();
     f.q = r.q;
     if let Some(dq) = r.dq {
@@ -67,11 +73,19 @@ fn sensor_frame(r: &SensorReading, state: DriveState, invalid_in_a_row: u32) -> 
     f
 }
 
-fn refused_publisher(service: &str, reason: String) -> IpcError {
+fn refused_publisher(arm: &str, role: &str, service: &str, reason: String) -> IpcError {
     IpcError::PublisherCreate {
         service: service.to_string(),
         reason: if reason.contains("ExceedsMaxSupportedPublishers") {
-            format!("another plant or driver already serves this arm ({reason}); stop it first or use another arm_name")
+            let running: Vec<String> = ipc_types::list_nodes()
+                .into_iter()
+                .filter(|p| p.alive && p.arm() == arm && p.role() != "controller" && p.pid != std::process::id() as i32)
+                .map(|p| format!("{} (pid {})", p.name, p.pid))
+                .collect();
+            format!(
+                "another plant or driver already serves this arm: {}; stop it first or use another arm_name (this one is {role})",
+                if running.is_empty() { "unknown process".to_string() } else { running.join(", ") }
+            )
         } else {
             reason
         },
@@ -85,6 +99,16 @@ pub fn run_driver<H: Hardware>(
     cfg: &DriverConfig,
     stop: &TerminationFlag,
 ) -> Result<DriverReport, DriverError> {
+    run_driver_with(hw, cfg, stop, &DriverOptions::default())
+}
+
+/// [`run_driver`] with [`DriverOptions`].
+pub fn run_driver_with<H: Hardware>(
+    hw: &mut H,
+    cfg: &DriverConfig,
+    stop: &TerminationFlag,
+    opts: &DriverOptions,
+) -> Result<DriverReport, DriverError> {
     let node = create_node(&cfg.role, &cfg.arm_name)?;
     let sensor_service = open_service::<SensorFrame>(&node, &cfg.arm_name)?;
     let command_service = open_service::<CommandFrame>(&node, &cfg.arm_name)?;
@@ -93,7 +117,7 @@ pub fn run_driver<H: Hardware>(
     let publisher = sensor_service
         .publisher_builder()
         .create()
-        .map_err(|e| refused_publisher(&sensor_name, e.to_string()))?;
+        .map_err(|e| refused_publisher(&cfg.arm_name, &cfg.role, &sensor_name, e.to_string()))?;
     let subscriber = command_service
         .subscriber_builder()
         .create()
@@ -101,6 +125,27 @@ pub fn run_driver<H: Hardware>(
             service: command_name,
             reason: e.to_string(),
         })?;
+
+    // Sensor-triggered mode: wake the controller on each frame, wait for its answer.
+    let (sensor_signal, command_wait) = if opts.sensor_triggered {
+        (
+            Some(EventSignal::attach(&node, &cfg.arm_name, EventKind::SensorEvent)?),
+            Some(EventWait::attach(&node, &cfg.arm_name, EventKind::CommandEvent)?),
+        )
+    } else {
+        (None, None)
+    };
+    let command_wait_ns = if opts.command_wait_ns == 0 {
+        cfg.period_ns / 2
+    } else {
+        opts.command_wait_ns.min(cfg.period_ns)
+    };
+    let mut expect_command = false;
+    let trigger = if opts.sensor_triggered { "sensor" } else { "timer" };
+    let (mut timing_sink, timing_writer) = crate::timing_log::start(
+        opts.hlog_dir.as_deref(),
+        format!("{} of arm {}, {trigger} trigger", cfg.role, cfg.arm_name),
+    )?;
 
     let mut guard = CommandGuard::new(cfg.command_timeout_ns, cfg.invalid_command_limit);
     let mut events = EventLog::with_capacity(4096);
@@ -117,6 +162,9 @@ pub fn run_driver<H: Hardware>(
     let mut last_command_sample_ns = 0u64;
     let mut last_round_trip_ns = 0u64;
     let (mut ticks, mut braked_ticks, mut sensor_frames) = (0u64, 0u64, 0u64);
+    // A non-real-time thread watches the controller's process; the loop only reads a flag.
+    let peer = armloop_rt::PeerWatch::start(&cfg.role)?;
+    let my_pid = std::process::id();
     hw.safe_stop();
     let end_reason = loop {
         if stop.is_raised() {
@@ -143,31 +191,58 @@ pub fn run_driver<H: Hardware>(
         sequence += 1;
         let mut frame = sensor_frame(&reading, guard.state(), guard.consecutive_invalid());
         frame.header.sequence = sequence;
+        frame.header.sender_pid = my_pid;
         frame.header.sample_time_ns = sample_ns;
         frame.header.echo_sequence = last_command_seq;
         frame.header.echo_sample_time_ns = last_command_sample_ns;
         frame.round_trip_ns = last_round_trip_ns;
         frame.command_frames_lost = guard.frames_lost;
         frame.header.publish_time_ns = clock.now_ns();
+        if let Some(wait) = command_wait.as_ref() {
+            // Forget wake-ups of commands already taken, so the wait below waits for this one.
+            wait.drain();
+        }
         if publisher.send_copy(frame).is_ok() {
             sensor_frames += 1;
         }
+        if let Some(signal) = sensor_signal.as_ref() {
+            signal.notify();
+        }
+        // Sensor mode: wait (with a deadline inside the period) for the command computed from
+        // this frame, once the controller has been answering.
+        if let (Some(wait), true) = (command_wait.as_ref(), expect_command) {
+            let deadline = release.release_ns + command_wait_ns;
+            let now = clock.now_ns();
+            if deadline > now {
+                wait.wait(deadline - now);
+            }
+        }
+        let mut command_this_tick = false;
 
         // 2. Take every command that arrived since the last tick.
         let rx_ns = clock.now_ns();
         while let Ok(Some(sample)) = subscriber.receive() {
             let cmd = *sample.payload();
             if guard.on_command(&cmd, rx_ns, &mut events) {
+                peer.watch(cmd.header.sender_pid);
                 last_command_seq = cmd.header.sequence;
                 last_command_sample_ns = cmd.header.sample_time_ns;
                 if cmd.header.echo_sample_time_ns > 0 {
                     last_round_trip_ns = rx_ns.saturating_sub(cmd.header.echo_sample_time_ns);
                     round_trip.record_ns(last_round_trip_ns);
+                    timing_sink.push(TickSample::round_trip(release.release_ns, last_round_trip_ns));
                 }
+                command_this_tick = true;
             }
         }
 
+        expect_command = command_this_tick;
+        timing_sink.push(TickSample::tick(release.release_ns, release.wakeup_latency_ns()));
+
         // 3. Watchdog, then apply or brake.
+        if peer.is_dead() {
+            guard.peer_died(rx_ns, &mut events);
+        }
         match guard.decide(rx_ns, &mut events) {
             Decision::Apply(a) => {
                 if let Err(e) = hw.write(&a, release.release_ns) {
@@ -184,6 +259,8 @@ pub fn run_driver<H: Hardware>(
         }
     };
     hw.safe_stop();
+    let timing_dropped = timing_sink.dropped;
+    timing_writer.finish(timing_sink)?;
 
     Ok(DriverReport {
         ticks,
@@ -199,5 +276,7 @@ pub fn run_driver<H: Hardware>(
         events: events.records(),
         events_dropped: events.dropped(),
         end_reason: end_reason.to_string(),
+        trigger: trigger.to_string(),
+        timing_log_dropped: timing_dropped,
     })
 }

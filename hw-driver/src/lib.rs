@@ -8,9 +8,12 @@ mod driver_loop;
 mod error;
 mod hardware;
 mod report;
+mod options;
+pub mod timing_log;
 
 pub use command_guard::{BrakeCause, CommandGuard, Decision, DriveState};
-pub use driver_loop::{run_driver, DriverConfig};
+pub use driver_loop::{run_driver, run_driver_with, sensor_frame, DriverConfig};
+pub use options::DriverOptions;
 pub use error::{DriverError, HwError};
 pub use hardware::{Actuation, Hardware, SensorReading};
 pub use report::DriverReport;

@@ -32,4 +32,11 @@ pub struct DriverReport {
     pub events_dropped: u64,
     /// How the loop ended: "terminated" (signal), "max_ticks", "hardware_error".
     pub end_reason: String,
+    /// "timer" (the controller's own timer releases its cycles) or "sensor" (this loop's
+    /// sensor frames wake the controller and the loop waits for its command).
+    #[serde(default)]
+    pub trigger: String,
+    /// Tick samples that found the interval-log ring full (missing from the `.hlog` files).
+    #[serde(default)]
+    pub timing_log_dropped: u64,
 }

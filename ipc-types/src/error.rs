@@ -46,4 +46,7 @@ pub enum IpcError {
     /// A sample could not be received.
     #[error("IpcError::Receive: receiving on `{service}` failed: {reason}")]
     Receive { service: &'static str, reason: &'static str },
+    /// A notifier or listener of an event service could not be created.
+    #[error("IpcError::EventPort: cannot attach to event service `{service}`: {reason}")]
+    EventPort { service: String, reason: String },
 }

@@ -39,6 +39,10 @@ pub enum CommandMode {
     JointTorque = 1,
     /// `motor` holds motor torques (N m), one per motor (dual-worm joints: alpha1, beta1, alpha2, beta2).
     MotorTorque = 2,
+    /// `motor[0]`, `motor[1]` hold motor current references (A) for the joint-1 and joint-2
+    /// motors (the Micro-Box rig: one DC geared motor per joint behind a D/A); `tau` carries
+    /// the joint torques they stand for, for telemetry only.
+    MotorCurrent = 3,
 }
 
 impl CommandMode {
@@ -47,6 +51,7 @@ impl CommandMode {
         match raw {
             1 => Some(Self::JointTorque),
             2 => Some(Self::MotorTorque),
+            3 => Some(Self::MotorCurrent),
             _ => None,
         }
     }
@@ -92,7 +97,8 @@ pub struct CommandFrame {
     pub flags: u32,
     /// Joint torques (N m) for [`CommandMode::JointTorque`].
     pub tau: [f64; 2],
-    /// Motor torques (N m) for [`CommandMode::MotorTorque`].
+    /// Motor torques (N m) for [`CommandMode::MotorTorque`], or motor currents (A) for
+    /// [`CommandMode::MotorCurrent`].
     pub motor: [f64; 4],
     /// Unit vector (x, y) in which the user should push the handle now; zero when none.
     pub pointer: [f64; 2],

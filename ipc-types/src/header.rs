@@ -11,8 +11,8 @@ pub const PROTOCOL_VERSION: u32 = 1;
 pub struct FrameHeader {
     /// [`PROTOCOL_VERSION`] of the sender.
     pub protocol_version: u32,
-    /// Reserved, zero.
-    pub reserved: u32,
+    /// Process id of the sender, so that the peer can watch for its death (0 = unknown).
+    pub sender_pid: u32,
     /// Sequence number of this frame on its channel, starting at 1 (0 means "none").
     pub sequence: u64,
     /// CLOCK_MONOTONIC time (ns) at which the data in the frame was sampled.
@@ -31,7 +31,7 @@ impl FrameHeader {
     pub const fn new() -> Self {
         Self {
             protocol_version: PROTOCOL_VERSION,
-            reserved: 0,
+            sender_pid: 0,
             sequence: 0,
             sample_time_ns: 0,
             publish_time_ns: 0,

@@ -7,6 +7,7 @@
 //! Times are CLOCK_MONOTONIC nanoseconds of the one host both processes run on.
 
 mod error;
+mod event;
 mod frames;
 mod header;
 mod peers;
@@ -23,6 +24,8 @@ pub use service::{
     create_node, open_service, service_name, validate_arm_name, ArmChannels, Frame,
     ServiceKind, DEFAULT_ARM,
 };
+pub use event::{EventSignal, EventWait};
+pub use service::{event_service_name, open_event, EventKind};
 pub use validate::limits;
 
 /// Re-exported so that every crate uses the same iceoryx2 service type.

@@ -154,6 +154,60 @@ pub fn open_service<F: Frame>(
         })
 }
 
+/// The event (wake-up) services of an arm, used in the sensor-triggered mode:
+///
+/// ```text
+///  hil/<arm>/sensor_event    the plant notifies after each sensor publish; the controller waits on it
+///  hil/<arm>/command_event   the controller notifies after each command publish; the plant waits on it
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum EventKind {
+    SensorEvent,
+    CommandEvent,
+}
+
+impl EventKind {
+    /// The last component of the service name.
+    pub const fn suffix(self) -> &'static str {
+        match self {
+            Self::SensorEvent => "sensor_event",
+            Self::CommandEvent => "command_event",
+        }
+    }
+    /// Notifiers allowed (the one publisher of the matching channel, plus a spare for its restart).
+    pub const MAX_NOTIFIERS: usize = 2;
+    /// Listeners allowed (the peer plus monitors).
+    pub const MAX_LISTENERS: usize = 4;
+}
+
+/// `hil/<arm>/<event>`.
+pub fn event_service_name(arm: &str, kind: EventKind) -> String {
+    format!("hil/{arm}/{}", kind.suffix())
+}
+
+/// Opens (or creates) the event service `kind` of `arm` with the agreed configuration.
+pub fn open_event(
+    node: &Node<ipc::Service>,
+    arm: &str,
+    kind: EventKind,
+) -> Result<iceoryx2::service::port_factory::event::PortFactory<ipc::Service>, IpcError> {
+    validate_arm_name(arm)?;
+    let service = event_service_name(arm, kind);
+    let name = ServiceName::new(&service).map_err(|e| IpcError::ServiceOpen {
+        service: service.clone(),
+        reason: format!("{e:?}"),
+    })?;
+    node.service_builder(&name)
+        .event()
+        .max_notifiers(EventKind::MAX_NOTIFIERS)
+        .max_listeners(EventKind::MAX_LISTENERS)
+        .open_or_create()
+        .map_err(|e| IpcError::ServiceOpen {
+            service,
+            reason: format!("{e:?}"),
+        })
+}
+
 /// Names of an arm's three services, for messages and tools.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct ArmChannels {

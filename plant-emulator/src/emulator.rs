@@ -1,18 +1,27 @@
 //! The emulated arm as a [`Hardware`]: physics advanced to each sample time, encoders
-//! quantized, torques applied with zero-order hold, brake on `safe_stop`.
+//! quantized (after seeded noise, if the scenario asks for it), torques or motor currents
+//! applied with zero-order hold, brake on `safe_stop`.
 
+use crate::dc_motor::DcMotor;
+use crate::disturbance::Disturbance;
 use crate::encoder::Encoder;
+use crate::friction::JointFriction;
+use crate::loads::Loads;
+use crate::noise::NoiseSource;
 use crate::rigid_arm::RigidArm;
 use arm_model::Vec2;
 use hw_driver::{Actuation, Hardware, HwError, SensorReading};
 use ipc_types::CommandMode;
-use scenarios::{PlantModel, Scenario};
+use scenarios::{NoiseConfig, PlantModel, Scenario};
 
 /// The emulated plant of a scenario.
 #[derive(Debug, Clone)]
 pub struct EmulatedArm {
     plant: RigidArm,
+    model: PlantModel,
     encoder: Encoder,
+    velocity_sensor: bool,
+    noise: Option<(NoiseConfig, NoiseSource)>,
     period_ns: u64,
     last_sample_ns: Option<u64>,
     /// Periods integrated so far.
@@ -22,24 +31,30 @@ pub struct EmulatedArm {
 impl EmulatedArm {
     /// The plant the scenario describes, at its initial state.
     pub fn from_scenario(s: &Scenario) -> Self {
-        let plant = match s.plant.model {
-            PlantModel::RigidArm => RigidArm::new(
-                &s.arm,
-                s.plant.initial_q,
-                s.plant.initial_dq,
-                s.plant.substeps,
-            ),
+        let p = &s.plant;
+        let motors = match s.plant.model {
+            PlantModel::RigidArm => None,
+            PlantModel::MicroboxRig => p.motors.as_ref().map(|m| [DcMotor::from_config(m); 2]),
         };
+        let loads = Loads::new(
+            p.friction.as_ref().map(JointFriction::from_config),
+            p.disturbance.as_ref().map(Disturbance::from_config),
+            motors,
+        );
+        let plant = RigidArm::new(&s.arm, p.initial_q, p.initial_dq, p.substeps).with_loads(loads);
         Self {
             plant,
-            encoder: Encoder::new(s.plant.encoder_counts_per_rev),
+            model: p.model,
+            encoder: Encoder::new(p.encoder_counts_per_rev),
+            velocity_sensor: p.velocity_sensor,
+            noise: p.noise.as_ref().map(|n| (n.clone(), NoiseSource::new(n.seed))),
             period_ns: s.timing.period_ns(),
             last_sample_ns: None,
             periods: 0,
         }
     }
 
-    /// The rigid-arm plant (true state, for reports and offline runs).
+    /// The plant (true state, for reports and offline runs).
     pub fn plant(&self) -> &RigidArm {
         &self.plant
     }
@@ -53,43 +68,79 @@ impl EmulatedArm {
         let periods = now_ns.saturating_sub(last) / self.period_ns;
         let dt = self.period_ns as f64 * 1e-9;
         for _ in 0..periods {
+            if let Some((cfg, rng)) = self.noise.as_mut() {
+                if cfg.current_std_a > 0.0 {
+                    let ripple = Vec2::new(rng.normal(cfg.current_std_a), rng.normal(cfg.current_std_a));
+                    self.plant.loads_mut().set_current_noise(ripple);
+                }
+            }
             self.plant.step(dt);
         }
         self.periods += periods;
         self.last_sample_ns = Some(last + periods * self.period_ns);
     }
 
-    /// Samples the sensors of the current state without advancing time.
+    /// Samples the sensors of the current state without advancing time or drawing noise.
     pub fn sample(&self) -> SensorReading {
         let s = self.plant.state();
+        self.reading(s.q, s.dq)
+    }
+
+    fn reading(&self, q: Vec2, dq: Vec2) -> SensorReading {
         let tau = self.plant.applied_tau();
+        let i = self.plant.loads().currents();
         SensorReading {
-            q: [self.encoder.measure(s.q[0]), self.encoder.measure(s.q[1])],
-            dq: None,
+            q: [self.encoder.measure(q[0]), self.encoder.measure(q[1])],
+            dq: self.velocity_sensor.then_some([dq[0], dq[1]]),
             tau_act: [0.0; 2],
-            motor_current: [0.0; 4],
+            motor_current: [i[0], i[1], 0.0, 0.0],
             handle_force: [0.0; 2],
             deadman_closed: false,
             applied_tau: [tau[0], tau[1]],
         }
+    }
+
+    /// Samples the sensors with the scenario's seeded noise (one draw per sample).
+    fn sample_noisy(&mut self) -> SensorReading {
+        let s = self.plant.state();
+        let (mut q, mut dq) = (s.q, s.dq);
+        if let Some((cfg, rng)) = self.noise.as_mut() {
+            for j in 0..2 {
+                q[j] += rng.normal(cfg.q_std_rad[j]);
+            }
+            if self.velocity_sensor {
+                for j in 0..2 {
+                    dq[j] += rng.normal(cfg.dq_std_rad_s[j]);
+                }
+            }
+        }
+        self.reading(q, dq)
     }
 }
 
 impl Hardware for EmulatedArm {
     fn read(&mut self, now_ns: u64) -> Result<SensorReading, HwError> {
         self.advance_to(now_ns);
-        Ok(self.sample())
+        Ok(self.sample_noisy())
     }
 
     fn write(&mut self, actuation: &Actuation, _now_ns: u64) -> Result<(), HwError> {
-        match actuation.mode {
-            CommandMode::JointTorque => {
+        match (self.model, actuation.mode) {
+            (PlantModel::RigidArm, CommandMode::JointTorque) => {
                 self.plant
                     .set_torque(Vec2::new(actuation.tau[0], actuation.tau[1]));
                 Ok(())
             }
-            CommandMode::MotorTorque => Err(HwError::UnsupportedMode(
-                "the rigid-arm plant takes joint torques, not motor torques",
+            (PlantModel::MicroboxRig, CommandMode::MotorCurrent) => {
+                self.plant
+                    .set_motor_currents(Vec2::new(actuation.motor[0], actuation.motor[1]));
+                Ok(())
+            }
+            (PlantModel::RigidArm, _) => Err(HwError::UnsupportedMode(
+                "the rigid-arm plant takes joint torques (mode JointTorque) only",
+            )),
+            (PlantModel::MicroboxRig, _) => Err(HwError::UnsupportedMode(
+                "the Micro-Box rig takes motor currents (mode MotorCurrent) only",
             )),
         }
     }

@@ -2,9 +2,15 @@
 //! hw-driver's [`hw_driver::Hardware`] trait, exactly where a real arm's driver would sit;
 //! plus the offline replay that checks the model against an independent engine.
 
+pub mod dc_motor;
+pub mod disturbance;
+pub mod dual_worm;
 pub mod emulator;
 pub mod encoder;
 pub mod error;
+pub mod friction;
+pub mod loads;
+pub mod noise;
 pub mod replay;
 pub mod report;
 pub mod rigid_arm;

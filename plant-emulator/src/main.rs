@@ -2,7 +2,7 @@
 //! model check (`replay`).
 
 use clap::{Parser, Subcommand};
-use hw_driver::{run_driver, DriverConfig};
+use hw_driver::{run_driver_with, DriverConfig, DriverOptions};
 use plant_emulator::report::{PlantReport, PlantTruth};
 use plant_emulator::{replay, EmulatedArm, PlantError};
 use scenarios::Scenario;
@@ -64,7 +64,12 @@ fn run(scenario: Option<PathBuf>, out: Option<PathBuf>, max_ticks: Option<u64>) 
         rt: scenario.rt.plant.clone(),
         max_ticks,
     };
-    let report = run_driver(&mut hw, &cfg, &stop)?;
+    let opts = DriverOptions {
+        sensor_triggered: scenario.timing.trigger == scenarios::TriggerMode::Sensor,
+        command_wait_ns: 0,
+        hlog_dir: out.clone(),
+    };
+    let report = run_driver_with(&mut hw, &cfg, &stop, &opts)?;
     let state = hw.plant().state();
     let full = PlantReport {
         source: "plant".to_string(),
@@ -78,6 +83,7 @@ fn run(scenario: Option<PathBuf>, out: Option<PathBuf>, max_ticks: Option<u64>) 
             periods_integrated: hw.periods,
             final_q: [state.q[0], state.q[1]],
             final_dq: [state.dq[0], state.dq[1]],
+            moved_while_braked_rad: hw.plant().moved_while_braked_rad(),
         },
     };
     if let Some(dir) = out {

@@ -10,6 +10,8 @@ pub struct PlantTruth {
     pub periods_integrated: u64,
     pub final_q: [f64; 2],
     pub final_dq: [f64; 2],
+    /// Largest joint displacement while the brake held (rad); 0 for a brake that holds.
+    pub moved_while_braked_rad: f64,
 }
 
 /// The whole plant report.

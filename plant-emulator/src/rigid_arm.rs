@@ -1,6 +1,7 @@
 //! The rigid-arm plant: the arm-model dynamics integrated with fixed RK4 sub-steps under a
 //! zero-order-held joint torque, with an ideal holding brake.
 
+use crate::loads::Loads;
 use arm_model::{Arm, ArmParams, ArmState, Vec2};
 
 /// The rigid 2-link arm, torques applied directly at the joints (SEEDS-SPEC §0.2).
@@ -11,6 +12,10 @@ pub struct RigidArm {
     tau: Vec2,
     braked: bool,
     substeps: u32,
+    q_at_brake: Vec2,
+    moved_while_braked: f64,
+    /// Friction, disturbance and motors beyond the plain arm (none by default).
+    loads: Loads,
 }
 
 impl RigidArm {
@@ -25,7 +30,33 @@ impl RigidArm {
             tau: Vec2::zeros(),
             braked: true,
             substeps: substeps.max(1),
+            q_at_brake: Vec2::new(q0[0], q0[1]),
+            moved_while_braked: 0.0,
+            loads: Loads::default(),
         }
+    }
+
+    /// The same arm with `loads` acting on it.
+    pub fn with_loads(mut self, loads: Loads) -> Self {
+        self.loads = loads;
+        self
+    }
+
+    /// The loads (motor currents, motion time).
+    pub fn loads(&self) -> &Loads {
+        &self.loads
+    }
+
+    /// The loads, to set drive ripple.
+    pub fn loads_mut(&mut self) -> &mut Loads {
+        &mut self.loads
+    }
+
+    /// Applies motor current references (A) from now on (plants with motors) and releases
+    /// the brake.
+    pub fn set_motor_currents(&mut self, i_ref: Vec2) {
+        self.loads.set_current_reference(i_ref);
+        self.braked = false;
     }
 
     /// The arm model.
@@ -42,6 +73,8 @@ impl RigidArm {
     pub fn applied_tau(&self) -> Vec2 {
         if self.braked {
             Vec2::zeros()
+        } else if self.loads.has_motors() {
+            self.loads.actuator_torque()
         } else {
             self.tau
         }
@@ -61,17 +94,33 @@ impl RigidArm {
     /// Zero torque and the holding brake. ASSUMPTION: an ideal holding brake that stops the
     /// joints at once and holds them (a drive's brake, not a damper).
     pub fn brake(&mut self) {
+        if !self.braked {
+            self.q_at_brake = self.state.q;
+        }
         self.tau = Vec2::zeros();
         self.braked = true;
         self.state.dq = Vec2::zeros();
+        self.loads.stop();
+    }
+
+    /// Plant truth: the largest joint displacement (rad) seen while the brake held, measured
+    /// from where each braking began (what a safety test checks, not what a sensor says).
+    pub fn moved_while_braked_rad(&self) -> f64 {
+        self.moved_while_braked
     }
 
     /// Advances the plant by `dt` seconds.
     pub fn step(&mut self, dt: f64) {
         if self.braked {
             self.state.dq = Vec2::zeros();
+            let moved = (self.state.q - self.q_at_brake).abs().max();
+            self.moved_while_braked = self.moved_while_braked.max(moved);
             return;
         }
-        self.state = self.arm.integrate(self.state, self.tau, dt, self.substeps);
+        self.state = if self.loads.is_plain() {
+            self.arm.integrate(self.state, self.tau, dt, self.substeps)
+        } else {
+            self.loads.integrate(&self.arm, self.state, self.tau, dt, self.substeps)
+        };
     }
 }

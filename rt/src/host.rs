@@ -74,9 +74,11 @@ impl HostFacts {
                 .unwrap_or_else(|_| "unknown".to_string()),
             kernel_preempt: kernel_preempt_model(),
             cpu_model,
-            cpus: std::thread::available_parallelism()
-                .map(|n| n.get())
-                .unwrap_or(1),
+            // Online CPUs of the host, not of this thread's affinity mask (which pinning narrows).
+            // SAFETY: sysconf has no preconditions.
+            cpus: usize::try_from(unsafe { libc::sysconf(libc::_SC_NPROCESSORS_ONLN) })
+                .unwrap_or(1)
+                .max(1),
         }
     }
 }

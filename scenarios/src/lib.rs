@@ -8,12 +8,30 @@
 
 mod builtin;
 mod error;
+mod law_config;
+mod plant_parts;
+mod reedman_config;
 mod schema;
+mod trajectory_config;
 mod validate;
+mod validate_parts;
 
 pub use builtin::{builtin_arm, builtin_scenario, BUILTIN_ARMS, BUILTIN_SCENARIOS, DEFAULT_SCENARIO};
 pub use error::ScenarioError;
+pub use law_config::{
+    ActuatorConfig, CartesianForm, CtPdConfig, CtPidConfig, DisturbanceConfig, Method2Config,
+    Method3Config, WobNominal,
+};
+pub use reedman_config::{
+    validate_dual_worm_plant, validate_guided_circle, validate_guided_circle_reach, validate_operator,
+    validate_reedman, validate_worm_table, DualWormPlantConfig, DualWormSensorConfig, GuidedCircleConfig,
+    OperatorConfig, PushRule, ReedmanConfig, UnwindingGains, WormJointTable, WormMotorConfig,
+};
+pub use plant_parts::{AngleFrame, DriveKind, FrictionConfig, MotorConfig, NoiseConfig};
+pub use trajectory_config::{
+    MatsuokaConfig, SureshCircleConfig, XyStepsConfig, MAX_STEP_TARGETS,
+};
 pub use schema::{
     ControllerConfig, LawKind, Method1Config, PlantConfig, PlantModel, RtSection, SafetyConfig, Scenario,
-    TimingConfig, TrajectoryConfig, VelocityEstimatorConfig, MIN_DEFAULT_COMMAND_TIMEOUT_NS,
+    TimingConfig, TrajectoryConfig, TriggerMode, VelocityEstimatorConfig, MIN_DEFAULT_COMMAND_TIMEOUT_NS,
 };

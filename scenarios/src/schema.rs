@@ -1,6 +1,11 @@
 //! The scenario schema: one complete experiment (arm, timing, real-time set-up, law,
 //! trajectory, plant), as read from TOML and as written back resolved into a run folder.
 
+use crate::law_config::{
+    ActuatorConfig, CtPdConfig, CtPidConfig, DisturbanceConfig, Method2Config, Method3Config,
+};
+use crate::plant_parts::{AngleFrame, FrictionConfig, MotorConfig, NoiseConfig};
+use crate::trajectory_config::{MatsuokaConfig, SureshCircleConfig, XyStepsConfig};
 use arm_model::{ArmParams, Elbow};
 use armloop_rt::RtRequest;
 use serde::{Deserialize, Serialize};
@@ -60,6 +65,33 @@ pub struct TimingConfig {
     /// the controller reads the sensor frame the plant published at phase 0.
     #[serde(default = "default_phase")]
     pub controller_phase: f64,
+    /// What releases a controller cycle: its own timer (default) or each sensor frame.
+    #[serde(default)]
+    pub trigger: TriggerMode,
+}
+
+/// `[timing] trigger`: what releases a controller cycle.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TriggerMode {
+    /// The controller's own hard-periodic timer (release k = t0 + k T); the plant applies a
+    /// command at its next tick, so the plant-side round trip is about one period.
+    #[default]
+    Timer,
+    /// The plant/driver is the clock master: it notifies `hil/<arm>/sensor_event` after each
+    /// sensor frame, the controller wakes on it and answers on `hil/<arm>/command_event`, and
+    /// the plant waits briefly for that command (lowest sensor-to-actuation latency).
+    Sensor,
+}
+
+impl TriggerMode {
+    /// "timer" or "sensor", as reports print it.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Timer => "timer",
+            Self::Sensor => "sensor",
+        }
+    }
 }
 
 fn default_start_timeout() -> f64 {
@@ -126,6 +158,14 @@ fn default_plant_rt() -> RtRequest {
 pub enum LawKind {
     /// 002 Method 1: inverse kinematics + independent joint PD with acceleration feed-forward.
     Method1,
+    /// 002 Method 2: Direct Cartesian, F_ref = M_x a, tau = J^T F_ref (printed or exact).
+    Method2,
+    /// 002 Method 3: Direct Cartesian + workspace observer (scalar M_n or M_x(q)).
+    Method3,
+    /// 001 eq. (13): computed-torque PID on the nominal model.
+    CtPid,
+    /// 001: computed-torque "simple PD" tracking the Matsuoka oscillator (or any reference).
+    CtPdMatsuoka,
 }
 
 /// `[controller]`.
@@ -139,6 +179,34 @@ pub struct ControllerConfig {
     /// Settings of `law = "method1"`.
     #[serde(default)]
     pub method1: Option<Method1Config>,
+    /// Settings of `law = "method2"`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub method2: Option<Method2Config>,
+    /// Settings of `law = "method3"`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub method3: Option<Method3Config>,
+    /// Settings of `law = "ct_pid"`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ct_pid: Option<CtPidConfig>,
+    /// Settings of `law = "ct_pd_matsuoka"`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ct_pd_matsuoka: Option<CtPdConfig>,
+    /// What the controller commands (joint torques unless the rig takes motor currents).
+    #[serde(default)]
+    pub actuator: ActuatorConfig,
+}
+
+impl ControllerConfig {
+    /// The IK branch of the law (Method 2/3 need none: positive).
+    pub fn elbow(&self) -> Elbow {
+        match self.law {
+            LawKind::Method1 => self.method1.as_ref().map(|m| m.elbow),
+            LawKind::CtPid => self.ct_pid.as_ref().map(|m| m.elbow),
+            LawKind::CtPdMatsuoka => self.ct_pd_matsuoka.as_ref().map(|m| m.elbow),
+            LawKind::Method2 | LawKind::Method3 => None,
+        }
+        .unwrap_or(Elbow::Positive)
+    }
 }
 
 /// `[controller.velocity]`: the joint-velocity estimator (SEEDS-SPEC §3.3).
@@ -151,6 +219,9 @@ pub enum VelocityEstimatorConfig {
     FilteredDifference { cutoff_hz: f64 },
     /// The plant's measured velocity (`HAS_VELOCITY` in the sensor frame); refused at start if absent.
     Measured,
+    /// A second-order tracking observer on the encoder angle (both poles at 2 pi bandwidth_hz):
+    /// q_hat' = v_hat + 2 w (q − q_hat), v_hat' = w^2 (q − q_hat).
+    Observer { bandwidth_hz: f64 },
 }
 
 impl VelocityEstimatorConfig {
@@ -162,6 +233,7 @@ impl VelocityEstimatorConfig {
                 format!("filtered_difference({cutoff_hz} Hz)")
             }
             Self::Measured => "measured".to_string(),
+            Self::Observer { bandwidth_hz } => format!("observer({bandwidth_hz} Hz)"),
         }
     }
 }
@@ -177,6 +249,10 @@ pub struct Method1Config {
     /// IK branch.
     #[serde(default = "default_elbow")]
     pub elbow: Elbow,
+    /// Independent joints (the paper's Method 1 puts no M, V in the law): tau_n = J_n u_n with
+    /// these constant nominal joint inertias (kg m^2). Absent: tau = M(q) u + C q' + G.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub nominal_inertia: Option<[f64; 2]>,
 }
 
 fn default_elbow() -> Elbow {
@@ -196,6 +272,12 @@ pub enum TrajectoryConfig {
         /// Hold at the start point before t = 0 of eq. (4.1) (s); the paper's 1 s.
         hold_s: f64,
     },
+    /// 002 Figs. 7-10: XY steps from a start point to each target and back.
+    XySteps(XyStepsConfig),
+    /// 001 eq. (10), corrected per errata 001-1.
+    SureshCircle(SureshCircleConfig),
+    /// 001: the Matsuoka oscillator's output as a joint reference.
+    Matsuoka(MatsuokaConfig),
 }
 
 /// The plant model the emulator integrates.
@@ -204,6 +286,9 @@ pub enum TrajectoryConfig {
 pub enum PlantModel {
     /// The rigid arm of `arm` with its viscous damping, torques applied at the joints.
     RigidArm,
+    /// The Micro-Box rig (002): the arm driven by a DC geared motor per joint through a D/A,
+    /// taking motor currents; needs `[plant.motors]`.
+    MicroboxRig,
 }
 
 /// `[plant]`.
@@ -226,6 +311,24 @@ pub struct PlantConfig {
     /// never less than [`MIN_DEFAULT_COMMAND_TIMEOUT_NS`] (see [`PlantConfig::command_timeout_ns`]).
     #[serde(default)]
     pub command_timeout_periods: Option<u32>,
+    /// The frame `initial_q` is written in; loading converts frame B to frame A.
+    #[serde(default)]
+    pub initial_q_frame: AngleFrame,
+    /// The plant reports its true joint velocity (a tachometer; `HAS_VELOCITY`).
+    #[serde(default)]
+    pub velocity_sensor: bool,
+    /// Joint friction beyond the arm file's damping.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub friction: Option<FrictionConfig>,
+    /// 001 eq. (7): tau_d = k(t) sign(q'), in the plant only.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub disturbance: Option<DisturbanceConfig>,
+    /// The DC geared motors of `model = "microbox_rig"`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub motors: Option<MotorConfig>,
+    /// Seeded sensor noise.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub noise: Option<NoiseConfig>,
 }
 
 /// The shortest default command timeout (10 ms). This host's hypervisor stalls a process for

@@ -79,6 +79,7 @@ impl Scenario {
                     file: file.to_string(),
                     reason: one_line(&e.to_string()),
                 })?;
+        let scenario = crate::validate_parts::to_frame_a(scenario);
         scenario.validate(file)?;
         Ok(scenario)
     }
@@ -116,6 +117,7 @@ impl Scenario {
         validate_controller(&self.controller, file)?;
         validate_trajectory(&self.trajectory, file)?;
         validate_plant(&self.plant, file)?;
+        crate::validate_parts::validate_plant_parts(self, file)?;
         if !(1..=100_000).contains(&self.safety.sensor_stale_cycles) {
             return Err(invalid(file, "safety.sensor_stale_cycles", self.safety.sensor_stale_cycles, "must be 1..=100000 cycles"));
         }
@@ -227,8 +229,11 @@ fn validate_controller(c: &ControllerConfig, file: &str) -> Result<(), ScenarioE
             })?;
             finite_positive(file, "controller.method1.kp", m.kp, "must be a finite number > 0 (1/s^2)")?;
             finite_positive(file, "controller.method1.kd", m.kd, "must be a finite number > 0 (1/s)")?;
+            crate::validate_parts::method1_extras(m, file)?;
         }
+        _ => crate::validate_parts::validate_law(c, file)?,
     }
+    crate::validate_parts::validate_estimator_and_actuator(c, file)?;
     if let VelocityEstimatorConfig::FilteredDifference { cutoff_hz } = c.velocity {
         finite_positive(file, "controller.velocity.cutoff_hz", cutoff_hz, "must be a finite number > 0 Hz")?;
     }
@@ -252,6 +257,7 @@ fn validate_trajectory(t: &TrajectoryConfig, file: &str) -> Result<(), ScenarioE
                 return Err(invalid(file, "trajectory.hold_s", hold_s, "must be >= 0 s"));
             }
         }
+        _ => crate::validate_parts::validate_trajectory(t, file)?,
     }
     Ok(())
 }

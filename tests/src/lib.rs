@@ -96,9 +96,11 @@ pub fn read_json(path: &Path) -> serde_json::Value {
 pub fn num(v: &serde_json::Value, path: &str) -> f64 {
     let mut cur = v;
     for key in path.split('.') {
-        cur = cur
-            .get(key)
-            .unwrap_or_else(|| panic!("summary has no `{path}` (missing `{key}`)"));
+        let next = match key.parse::<usize>() {
+            Ok(i) if cur.is_array() => cur.get(i),
+            _ => cur.get(key),
+        };
+        cur = next.unwrap_or_else(|| panic!("summary has no `{path}` (missing `{key}`)"));
     }
     cur.as_f64()
         .unwrap_or_else(|| panic!("`{path}` is not a number: {cur}"))
@@ -114,4 +116,82 @@ pub fn default_scenario_with_arm(dir: &Path, arm: &str) -> PathBuf {
     let path = dir.join("scenario.toml");
     std::fs::write(&path, text).expect("cannot write the scenario");
     path
+}
+
+/// CLOCK_MONOTONIC now (ns), the clock every event's `t_ns` is on.
+pub fn monotonic_ns() -> u64 {
+    let mut ts = libc::timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
+    // SAFETY: clock_gettime writes into the timespec we own.
+    unsafe {
+        libc::clock_gettime(libc::CLOCK_MONOTONIC, &mut ts);
+    }
+    ts.tv_sec as u64 * 1_000_000_000 + ts.tv_nsec as u64
+}
+
+/// Live children of `pid` as (comm, pid), from /proc.
+pub fn children(pid: u32) -> Vec<(String, u32)> {
+    let mut out = Vec::new();
+    let Ok(entries) = std::fs::read_dir("/proc") else {
+        return out;
+    };
+    for e in entries.flatten() {
+        let Some(child) = e.file_name().to_str().and_then(|s| s.parse::<u32>().ok()) else {
+            continue;
+        };
+        let stat = std::fs::read_to_string(e.path().join("stat")).unwrap_or_default();
+        let (Some(open), Some(close)) = (stat.find('('), stat.rfind(')')) else {
+            continue;
+        };
+        let mut rest = stat[close + 2..].split_whitespace();
+        let state = rest.next().unwrap_or("");
+        let ppid: u32 = rest.next().and_then(|s| s.parse().ok()).unwrap_or(0);
+        if ppid == pid && state != "Z" {
+            out.push((stat[open + 1..close].to_string(), child));
+        }
+    }
+    out
+}
+
+/// Waits until `parent` has a live child named `name` that has run for a while; its pid.
+pub fn wait_for_child(parent: u32, name: &str, timeout: std::time::Duration) -> u32 {
+    let start = std::time::Instant::now();
+    while start.elapsed() < timeout {
+        if let Some((_, pid)) = children(parent).into_iter().find(|(n, _)| n == name) {
+            return pid;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(10));
+    }
+    panic!("no child `{name}` of {parent} within {timeout:?}");
+}
+
+/// Sends `sig` to `pid`.
+pub fn kill(pid: u32, sig: libc::c_int) {
+    // SAFETY: kill(2) on a pid the test started (through armloop).
+    unsafe {
+        libc::kill(pid as libc::pid_t, sig);
+    }
+}
+
+/// The events of a report (`safety.events` or `driver.events`) as (t_ns, kind, reason).
+pub fn events(report: &serde_json::Value, path: &str) -> Vec<(u64, String, String)> {
+    let mut cur = report;
+    for k in path.split('.') {
+        cur = &cur[k];
+    }
+    cur.as_array()
+        .map(|a| {
+            a.iter()
+                .map(|e| {
+                    (
+                        e["t_ns"].as_u64().unwrap_or(0),
+                        e["kind"].as_str().unwrap_or("").to_string(),
+                        e["reason"].as_str().unwrap_or("").to_string(),
+                    )
+                })
+                .collect()
+        })
+        .unwrap_or_default()
 }

@@ -1,9 +1,19 @@
 //! The `armloop` tool: the launcher/supervisor of the two daemons, run folders and summaries.
 
+pub mod bench;
+pub mod bench_loops;
+pub mod commands;
+pub mod cyclictest;
 pub mod daemons;
+pub mod doctor;
 pub mod error;
 pub mod launcher;
+pub mod pingpong;
+pub mod plot;
+pub mod report;
+pub mod reproduce;
 pub mod run_dir;
+pub mod simulate;
 pub mod summary;
 
 pub use error::ToolError;

@@ -31,10 +31,113 @@ enum Command {
         #[arg(long)]
         out: Option<PathBuf>,
     },
+    /// Run a scenario offline in one process, controller and plant in lockstep (faster than
+    /// real time, repeatable bit for bit); writes telemetry.csv and summary.json like `run`.
+    Simulate {
+        /// Scenario file (default: the built-in default scenario).
+        #[arg(long)]
+        scenario: Option<PathBuf>,
+        /// Run length in seconds (default: one whole trajectory).
+        #[arg(long)]
+        duration: Option<f64>,
+        /// Run folder (default: runs/<UTC timestamp>/).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// Reproduce the experiments of papers 002 (Micro-Box) and 001 (Suresh): table beside the
+    /// papers' numbers, PNG plots, reproduction.json.
+    Reproduce {
+        /// Which paper: microbox, suresh or all.
+        which: tools::reproduce::Which,
+        /// Output folder (default: runs/reproduce-<UTC timestamp>/).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Run every experiment through the real daemons (real time) instead of offline.
+        #[arg(long)]
+        hil: bool,
+    },
+    /// Print a run folder's timing table and write its latency plots (PNG) into it.
+    Report {
+        /// The run folder `armloop run` printed.
+        dir: PathBuf,
+    },
+    /// Measure the floor (bare loop, cyclictest, raw iceoryx2 ping-pong) and armloop side by side.
+    Bench {
+        /// Loop period in µs (100 = 10 kHz .. 10000 = 100 Hz).
+        #[arg(long, default_value_t = 1000)]
+        period_us: u64,
+        /// Seconds per measurement.
+        #[arg(long, default_value_t = 10)]
+        duration: u64,
+        /// SCHED_FIFO priority of the measured loops (the plant and pong sides get one less).
+        #[arg(long, default_value_t = 80)]
+        priority: u8,
+        /// Repeat the whole bench this many times and show medians.
+        #[arg(long, default_value_t = 1)]
+        runs: u32,
+        /// Folder for bench.json and the armloop runs (default: runs/bench-<UTC timestamp>/).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Do not run cyclictest even if it is installed.
+        #[arg(long)]
+        no_cyclictest: bool,
+    },
+    /// Check what real-time operation needs on this host and say what to change.
+    Doctor {
+        /// Remove the resources of dead iceoryx2 nodes first.
+        #[arg(long)]
+        clean_nodes: bool,
+    },
+    /// The pong side of `armloop bench`'s ping-pong (internal).
+    #[command(name = "__pong", hide = true)]
+    Pong {
+        #[arg(long)]
+        arm: String,
+        #[arg(long)]
+        priority: u8,
+        #[arg(long)]
+        cpu: Option<usize>,
+        #[arg(long)]
+        max_s: f64,
+    },
 }
 
 fn main() -> ExitCode {
     match Cli::parse().command {
+        Command::Simulate {
+            scenario,
+            duration,
+            out,
+        } => tools::simulate::command(&tools::simulate::SimulateRequest {
+            scenario,
+            duration_s: duration,
+            out,
+        }),
+        Command::Reproduce { which, out, hil } => tools::reproduce::command(which, out, hil),
+        Command::Report { dir } => tools::commands::report(&dir),
+        Command::Bench {
+            period_us,
+            duration,
+            priority,
+            runs,
+            out,
+            no_cyclictest,
+        } => tools::commands::bench(&tools::bench::BenchRequest {
+            period_us,
+            duration_s: duration,
+            priority,
+            runs,
+            out,
+            skip_cyclictest: no_cyclictest,
+            ..Default::default()
+        }),
+        Command::Doctor { clean_nodes } => tools::commands::doctor(clean_nodes),
+        Command::Pong {
+            arm,
+            priority,
+            cpu,
+            max_s,
+        } => tools::commands::pong(&arm, priority, cpu, max_s),
         Command::Run {
             scenario,
             duration,

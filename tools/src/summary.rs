@@ -45,6 +45,9 @@ pub struct TimingSection {
     pub deadline_misses: u64,
     pub skipped_releases: u64,
     pub plant_skipped_releases: Option<u64>,
+    /// What released the controller's cycles: "timer" or "sensor".
+    #[serde(default)]
+    pub trigger: String,
 }
 
 /// `ipc.*`.
@@ -149,6 +152,7 @@ pub fn build(
             deadline_misses: c.timing.deadline_misses,
             skipped_releases: c.timing.skipped_releases,
             plant_skipped_releases: p.map(|p| p.driver.skipped_releases),
+            trigger: c.timing.trigger.clone(),
         },
         ipc: IpcSection {
             sensor_frames: c.ipc.sensor_frames,

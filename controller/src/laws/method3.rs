@@ -1,0 +1,45 @@
+//! 002 Method 3: Direct Cartesian + workspace observer. F_ref = M_x a + F_dis_hat,
+//! tau = J^T F_ref (Fig. 13, SEEDS-SPEC §3.2), with the observer's nominal inertia the literal
+//! scalar M_n or M_x(q) (errata 002-7, 002-17).
+
+use super::method2::Method2;
+use super::wob::WorkspaceObserver;
+use super::{LawError, LawInput, LawOutput};
+use arm_model::Arm;
+use scenarios::{CartesianForm, WobNominal};
+
+/// Method 2's core plus the observer.
+#[derive(Debug, Clone)]
+pub struct Method3 {
+    core: Method2,
+    /// The workspace observer.
+    pub wob: WorkspaceObserver,
+}
+
+impl Method3 {
+    /// Method 3 on the nominal `arm`.
+    pub fn new(arm: Arm, kp: f64, kd: f64, form: CartesianForm, g_wob: f64, nominal_mass: f64, nominal: WobNominal) -> Self {
+        Self {
+            core: Method2::new(arm, kp, kd, form),
+            wob: WorkspaceObserver::new(g_wob, nominal_mass, nominal),
+        }
+    }
+
+    /// The Direct Cartesian core's form.
+    pub fn core_form(&self) -> CartesianForm {
+        self.core.form
+    }
+
+    /// One step.
+    pub fn step(&mut self, input: &LawInput, dt: f64) -> Result<LawOutput, LawError> {
+        let r = input.reference.cartesian(self.core.arm());
+        let c = self.core.command(input.q, input.dq, &r)?;
+        // Fig. 13: the estimate from the last step is added to this step's force command.
+        let f_ref = c.force + self.wob.estimate();
+        self.wob.update(f_ref, c.tip_velocity, &c.mx, dt);
+        Ok(LawOutput {
+            tau: c.jacobian.transpose() * f_ref + c.tau_extra,
+            q_ref: super::q_ref_for_telemetry(self.core.arm(), &input.reference, input.q),
+        })
+    }
+}

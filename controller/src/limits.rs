@@ -1,0 +1,141 @@
+//! Scenario limits every law passes through: joint position, joint velocity, torque command
+//! and tip tracking error. The first violation latches `limit_exceeded` with its reason.
+
+use arm_model::Vec2;
+use armloop_rt::{Event, EventLog};
+
+/// The limits (`None` = not checked).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Limits {
+    /// Lowest joint angles (rad).
+    pub q_min: Option<[f64; 2]>,
+    /// Highest joint angles (rad).
+    pub q_max: Option<[f64; 2]>,
+    /// Largest |q'| per joint (rad/s).
+    pub dq_max: Option<[f64; 2]>,
+    /// Largest |tau| commanded per joint (N m).
+    pub tau_max: Option<[f64; 2]>,
+    /// Largest tip tracking error |x_ref − x| (m).
+    pub tracking_error_max_m: Option<f64>,
+}
+
+/// Checks [`Limits`] each cycle, allocation-free.
+#[derive(Debug, Clone)]
+pub struct LimitWatch {
+    limits: Limits,
+    fault: Option<&'static str>,
+}
+
+impl LimitWatch {
+    /// A watch over `limits`.
+    pub fn new(limits: Limits) -> Self {
+        Self {
+            limits,
+            fault: None,
+        }
+    }
+
+    /// The latched violation, if any.
+    pub fn fault(&self) -> Option<&'static str> {
+        self.fault
+    }
+
+    fn violation(&self, q: Vec2, dq: Vec2, tau: Vec2, tracking_error_m: f64) -> Option<(&'static str, f64)> {
+        let l = &self.limits;
+        for i in 0..2 {
+            if let Some(min) = l.q_min {
+                if q[i] < min[i] {
+                    return Some((["joint 1 below q_min (rad)", "joint 2 below q_min (rad)"][i], q[i]));
+                }
+            }
+            if let Some(max) = l.q_max {
+                if q[i] > max[i] {
+                    return Some((["joint 1 above q_max (rad)", "joint 2 above q_max (rad)"][i], q[i]));
+                }
+            }
+            if let Some(max) = l.dq_max {
+                if dq[i].abs() > max[i] {
+                    return Some((["joint 1 faster than dq_max (rad/s)", "joint 2 faster than dq_max (rad/s)"][i], dq[i]));
+                }
+            }
+            if let Some(max) = l.tau_max {
+                if !(tau[i].abs() <= max[i]) {
+                    return Some((["joint 1 torque command above tau_max (N m)", "joint 2 torque command above tau_max (N m)"][i], tau[i]));
+                }
+            }
+        }
+        if let Some(max) = l.tracking_error_max_m {
+            if tracking_error_m > max {
+                return Some(("tracking error above tracking_error_max_m (m)", tracking_error_m));
+            }
+        }
+        None
+    }
+
+    /// Checks one cycle's measured state, commanded torque and tracking error; returns true
+    /// if a limit is (or was) exceeded.
+    pub fn check(&mut self, q: Vec2, dq: Vec2, tau: Vec2, tracking_error_m: f64, now_ns: u64, events: &mut EventLog) -> bool {
+        if self.fault.is_some() {
+            return true;
+        }
+        if let Some((reason, value)) = self.violation(q, dq, tau, tracking_error_m) {
+            self.fault = Some(reason);
+            events.push(Event {
+                t_ns: now_ns,
+                source: "controller",
+                kind: "limit_exceeded",
+                reason,
+                value,
+            });
+            return true;
+        }
+        false
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn limits() -> Limits {
+        Limits {
+            q_min: Some([-3.0, -0.1]),
+            q_max: Some([3.0, 2.5]),
+            dq_max: Some([10.0, 10.0]),
+            tau_max: Some([1.0, 0.5]),
+            tracking_error_max_m: Some(0.01),
+        }
+    }
+
+    #[test]
+    fn within_limits_nothing_happens() {
+        let (mut w, mut ev) = (LimitWatch::new(limits()), EventLog::with_capacity(4));
+        assert!(!w.check(Vec2::new(0.0, 1.0), Vec2::new(1.0, -1.0), Vec2::new(0.5, -0.4), 0.001, 0, &mut ev));
+        assert!(ev.events().is_empty());
+    }
+
+    #[test]
+    fn each_limit_latches_with_its_reason() {
+        let cases = [
+            (Vec2::new(0.0, -0.2), Vec2::zeros(), Vec2::zeros(), 0.0, "joint 2 below q_min (rad)"),
+            (Vec2::new(3.1, 1.0), Vec2::zeros(), Vec2::zeros(), 0.0, "joint 1 above q_max (rad)"),
+            (Vec2::new(0.0, 1.0), Vec2::new(0.0, -11.0), Vec2::zeros(), 0.0, "joint 2 faster than dq_max (rad/s)"),
+            (Vec2::new(0.0, 1.0), Vec2::zeros(), Vec2::new(-1.5, 0.0), 0.0, "joint 1 torque command above tau_max (N m)"),
+            (Vec2::new(0.0, 1.0), Vec2::zeros(), Vec2::new(f64::NAN, 0.0), 0.0, "joint 1 torque command above tau_max (N m)"),
+            (Vec2::new(0.0, 1.0), Vec2::zeros(), Vec2::zeros(), 0.02, "tracking error above tracking_error_max_m (m)"),
+        ];
+        for (q, dq, tau, e, reason) in cases {
+            let (mut w, mut ev) = (LimitWatch::new(limits()), EventLog::with_capacity(4));
+            assert!(w.check(q, dq, tau, e, 7, &mut ev), "{reason}");
+            assert_eq!(ev.events()[0].kind, "limit_exceeded");
+            assert_eq!(ev.events()[0].reason, reason);
+            assert!(w.check(Vec2::new(0.0, 1.0), Vec2::zeros(), Vec2::zeros(), 0.0, 8, &mut ev), "latched");
+        }
+    }
+
+    #[test]
+    fn absent_limits_are_not_checked() {
+        let (mut w, mut ev) = (LimitWatch::new(Limits::default()), EventLog::with_capacity(4));
+        assert!(!w.check(Vec2::new(100.0, -100.0), Vec2::new(1e3, 1e3), Vec2::new(1e3, 1e3), 1.0, 0, &mut ev));
+    }
+}

@@ -1,0 +1,159 @@
+//! The safety watchdog every control law passes through: it combines the sensor watchdog
+//! (stale, missing, invalid frames, a plant-side brake, the plant's death), deadline
+//! compliance, scenario limits and the dead-man's handle, and tells the cycle whether it may
+//! move (`Run`), must hold where it is (`Hold`), or must brake (`Brake`, latched).
+
+use crate::deadline::{DeadlinePolicy, DeadlineWatch};
+use crate::limits::{LimitWatch, Limits};
+use crate::safety::{SensorVerdict, SensorWatchdog};
+use arm_model::Vec2;
+use armloop_rt::{Event, EventLog};
+use ipc_types::{sensor_status, SensorFrame};
+
+/// The dead-man's handle and the user-force band (000 eq. (2)'s F_u,min; the alarm limit).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HandleLimits {
+    /// Below this |F_u| (N) there is no motion (000 §3: "no motion without the user").
+    pub f_u_min: f64,
+    /// Above this |F_u| (N) an alarm is raised and guided motion stops.
+    pub f_u_alarm: f64,
+}
+
+/// Everything the watchdog is configured with.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WatchdogConfig {
+    pub sensor_stale_cycles: u32,
+    pub invalid_frame_limit: u32,
+    pub deadline: DeadlinePolicy,
+    pub limits: Limits,
+    /// `None` for rigs without a handle (the Micro-Box arm): motion needs no hand.
+    pub handle: Option<HandleLimits>,
+}
+
+/// What the cycle may do now.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Permission {
+    /// Move: run the law on the reference.
+    Run,
+    /// No motion: freeze the reference where it is (desired velocity zero) and hold.
+    Hold,
+    /// Latched fault: brake (zero torque, BRAKE flag) until the process is re-armed.
+    Brake,
+}
+
+/// Why the handle holds the arm (edge-triggered events).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum HandleState {
+    Ok,
+    Released,
+    BelowMin,
+    OverMax,
+}
+
+/// The watchdog.
+#[derive(Debug, Clone)]
+pub struct Watchdog {
+    sensor: SensorWatchdog,
+    deadline: DeadlineWatch,
+    limits: LimitWatch,
+    handle: Option<HandleLimits>,
+    handle_state: HandleState,
+}
+
+const SOURCE: &str = "controller";
+
+impl Watchdog {
+    /// A watchdog with `c`.
+    pub fn new(c: &WatchdogConfig) -> Self {
+        Self {
+            sensor: SensorWatchdog::new(c.sensor_stale_cycles, c.invalid_frame_limit),
+            deadline: DeadlineWatch::new(c.deadline),
+            limits: LimitWatch::new(c.limits),
+            handle: c.handle,
+            handle_state: HandleState::Ok,
+        }
+    }
+
+    /// The sensor part (counts).
+    pub fn sensor(&self) -> &SensorWatchdog {
+        &self.sensor
+    }
+
+    /// Mutable sensor part (sequence observation, peer death).
+    pub fn sensor_mut(&mut self) -> &mut SensorWatchdog {
+        &mut self.sensor
+    }
+
+    /// The latched fault's kind, if any.
+    pub fn fault(&self) -> Option<&'static str> {
+        self.sensor
+            .fault()
+            .or(if self.deadline.fault() { Some("deadline_fault") } else { None })
+            .or(self.limits.fault().map(|_| "limit_exceeded"))
+    }
+
+    /// Takes the deadline outcome of the previous cycle (`skipped` releases before this one).
+    pub fn on_deadline(&mut self, skipped: u64, missed: bool, now_ns: u64, events: &mut EventLog) {
+        self.deadline.on_cycle(skipped, missed, now_ns, events);
+    }
+
+    fn handle_check(&mut self, f: &SensorFrame, now_ns: u64, events: &mut EventLog) -> bool {
+        let Some(h) = self.handle else {
+            return true;
+        };
+        let force = Vec2::new(f.handle_force[0], f.handle_force[1]).norm();
+        let state = if !f.has(sensor_status::DEADMAN_CLOSED) {
+            HandleState::Released
+        } else if force > h.f_u_alarm {
+            HandleState::OverMax
+        } else if force < h.f_u_min {
+            HandleState::BelowMin
+        } else {
+            HandleState::Ok
+        };
+        if state != self.handle_state {
+            let event = match state {
+                HandleState::Released => Some(("deadman_released", "the handle's dead-man switch opened: holding")),
+                HandleState::BelowMin => Some(("force_below_min", "|F_u| below F_u,min: holding")),
+                HandleState::OverMax => Some(("force_over_max", "ALARM: |F_u| above the maximum allowable force: guided motion stopped")),
+                HandleState::Ok => None,
+            };
+            if let Some((kind, reason)) = event {
+                events.push(Event {
+                    t_ns: now_ns,
+                    source: SOURCE,
+                    kind,
+                    reason,
+                    value: force,
+                });
+            }
+            self.handle_state = state;
+        }
+        state == HandleState::Ok
+    }
+
+    /// Judges the newest frame (`None`: nothing new) before the law runs.
+    pub fn before_law(&mut self, frame: Option<&SensorFrame>, last_used: Option<&SensorFrame>, now_ns: u64, events: &mut EventLog) -> (SensorVerdict, Permission) {
+        let verdict = self.sensor.check(frame, now_ns, events);
+        if verdict == SensorVerdict::Fault || self.fault().is_some() {
+            return (SensorVerdict::Fault, Permission::Brake);
+        }
+        let Some(f) = (if verdict == SensorVerdict::Fresh { frame } else { last_used }) else {
+            return (verdict, Permission::Hold);
+        };
+        if self.handle_check(f, now_ns, events) {
+            (verdict, Permission::Run)
+        } else {
+            (verdict, Permission::Hold)
+        }
+    }
+
+    /// Checks the law's result against the limits; returns the final permission.
+    pub fn after_law(&mut self, permission: Permission, q: Vec2, dq: Vec2, tau: Vec2, tracking_error_m: f64, now_ns: u64, events: &mut EventLog) -> Permission {
+        if permission == Permission::Brake || self.limits.check(q, dq, tau, tracking_error_m, now_ns, events) {
+            Permission::Brake
+        } else {
+            permission
+        }
+    }
+}

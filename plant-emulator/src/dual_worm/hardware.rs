@@ -1,0 +1,168 @@
+//! The dual-worm rig behind hw-driver's [`Hardware`] trait: physics advanced by whole periods
+//! to each sample time, the virtual operator acting on the handle, motor torques (alpha1,
+//! beta1, alpha2, beta2) applied with zero-order hold, the published pointer shown to the
+//! operator, the truth counters, and `safe_stop` cutting the motors (the worms self-lock).
+
+use super::arm::{DriveKind, DualWormArm};
+use super::operator::{HandleState, PathView, VirtualOperator};
+use super::sensors::DualWormSensors;
+use super::truth::{MotionTruth, TruthRecorder};
+use arm_model::{ArmParams, Vec2};
+use hw_driver::{Actuation, Hardware, HwError, SensorReading};
+use ipc_types::CommandMode;
+use scenarios::{DualWormPlantConfig, GuidedCircleConfig, OperatorConfig};
+
+/// Everything the rig is built from.
+#[derive(Debug, Clone)]
+pub struct RigSpec<'a> {
+    /// The rigid links.
+    pub arm: &'a ArmParams,
+    /// `[plant.dual_worm]`.
+    pub plant: &'a DualWormPlantConfig,
+    /// Dual or single worm.
+    pub kind: DriveKind,
+    /// `[plant.operator]`.
+    pub operator: &'a OperatorConfig,
+    /// The path shown to the operator.
+    pub path: &'a GuidedCircleConfig,
+    /// Initial link angles (rad).
+    pub initial_q: [f64; 2],
+    /// Encoder counts per revolution.
+    pub encoder_counts_per_rev: u32,
+    /// The plant's period (ns).
+    pub period_ns: u64,
+    /// F_u,min for the "without the user" counter (N).
+    pub f_u_min: f64,
+}
+
+/// The emulated rig of paper 000.
+#[derive(Debug, Clone)]
+pub struct DualWormEmulator {
+    arm: DualWormArm,
+    operator: VirtualOperator,
+    sensors: DualWormSensors,
+    truth: TruthRecorder,
+    period_ns: u64,
+    last_sample_ns: Option<u64>,
+    pointer: [f64; 2],
+    handle: HandleState,
+    /// Periods integrated so far.
+    pub periods: u64,
+}
+
+impl DualWormEmulator {
+    /// The rig at rest at its initial pose, motors unpowered, the operator not yet acting.
+    pub fn new(spec: &RigSpec<'_>) -> Self {
+        let mut arm = DualWormArm::new(spec.arm, spec.plant, spec.kind, spec.initial_q);
+        let mut operator = VirtualOperator::new(spec.operator, PathView::new(spec.path));
+        let handle = operator.step(0.0, 0.0, arm.truth().tip, [0.0; 2]);
+        arm.set_handle_force(handle.force);
+        let mut truth = TruthRecorder::new(spec.f_u_min);
+        truth.record(&arm, handle);
+        Self {
+            arm,
+            operator,
+            sensors: DualWormSensors::new(&spec.plant.sensors, spec.encoder_counts_per_rev),
+            truth,
+            period_ns: spec.period_ns.max(1),
+            last_sample_ns: None,
+            pointer: [0.0; 2],
+            handle,
+            periods: 0,
+        }
+    }
+
+    /// The physics (true state).
+    pub fn arm(&self) -> &DualWormArm {
+        &self.arm
+    }
+
+    /// The hand on the handle now.
+    pub fn handle(&self) -> HandleState {
+        self.handle
+    }
+
+    /// The truth counters so far.
+    pub fn truth(&self) -> MotionTruth {
+        self.truth.counters()
+    }
+
+    /// Each joint's drive motion in the last period (rad).
+    pub fn last_drive_motion(&self) -> [f64; 2] {
+        self.truth.last_motion()
+    }
+
+    /// Time since start (s).
+    pub fn t_s(&self) -> f64 {
+        self.periods as f64 * self.period_ns as f64 * 1e-9
+    }
+
+    /// One period of physics: the operator acts (zero-order hold over the period), the arm
+    /// integrates, the truth counters see the result.
+    pub fn advance_period(&mut self) {
+        let dt = self.period_ns as f64 * 1e-9;
+        let t = self.t_s() + dt;
+        self.handle = self.operator.step(t, dt, self.arm.truth().tip, self.pointer);
+        self.arm.set_handle_force(self.handle.force);
+        self.arm.step(dt);
+        self.periods += 1;
+        self.truth.record(&self.arm, self.handle);
+    }
+
+    /// Samples every sensor now (no time passes).
+    pub fn sample(&mut self) -> SensorReading {
+        self.sensors.sample(&self.arm, self.handle)
+    }
+
+    /// Applies motor torques `[alpha1, beta1, alpha2, beta2]` (N m) and shows `pointer`.
+    pub fn apply(&mut self, motor: [f64; 4], pointer: [f64; 2]) {
+        for n in 0..2 {
+            for w in 0..2 {
+                self.arm.joint_mut(n).set_motor_torque(w, motor[2 * n + w]);
+            }
+        }
+        self.pointer = pointer;
+    }
+
+    /// Cuts every motor: the worms self-lock and hold the arm.
+    pub fn unpower(&mut self) {
+        self.arm.unpower();
+    }
+
+    /// The tip now (true, m).
+    pub fn tip(&self) -> Vec2 {
+        self.arm.truth().tip
+    }
+}
+
+impl Hardware for DualWormEmulator {
+    fn read(&mut self, now_ns: u64) -> Result<SensorReading, HwError> {
+        match self.last_sample_ns {
+            None => self.last_sample_ns = Some(now_ns),
+            Some(last) => {
+                let periods = now_ns.saturating_sub(last) / self.period_ns;
+                for _ in 0..periods {
+                    self.advance_period();
+                }
+                self.last_sample_ns = Some(last + periods * self.period_ns);
+            }
+        }
+        Ok(self.sample())
+    }
+
+    fn write(&mut self, actuation: &Actuation, _now_ns: u64) -> Result<(), HwError> {
+        match actuation.mode {
+            CommandMode::MotorTorque => {
+                self.apply(actuation.motor, actuation.pointer);
+                Ok(())
+            }
+            _ => Err(HwError::UnsupportedMode(
+                "the dual-worm rig takes motor torques [alpha1, beta1, alpha2, beta2] (mode MotorTorque)",
+            )),
+        }
+    }
+
+    fn safe_stop(&mut self) {
+        self.unpower();
+    }
+}

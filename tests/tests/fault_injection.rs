@@ -1,0 +1,221 @@
+//! Issue 5's fault injection with the real daemons: a peer killed or frozen, a second
+//! controller, a restart after SIGKILL. Each case asserts the event, its timing from the
+//! events' `t_ns`, and what the arm did afterwards.
+
+use armloop_tests::*;
+use std::process::{Child, Command, Stdio};
+use std::time::Duration;
+
+const SIGKILL: i32 = 9;
+const SIGSTOP: i32 = 19;
+const SIGCONT: i32 = 18;
+
+/// `armloop run` of the default scenario on its own arm, for `seconds`, in the background.
+fn start_run(name: &str, arm: &str, seconds: &str) -> (Child, std::path::PathBuf) {
+    let dir = scratch(name);
+    let scenario = default_scenario_with_arm(&dir, arm);
+    let run_dir = dir.join("run");
+    let child = Command::new(bin("armloop"))
+        .args(["run", "--scenario", scenario.to_str().unwrap(), "--duration", seconds])
+        .args(["--out", run_dir.to_str().unwrap()])
+        .env("ARMLOOP_BIN_DIR", binaries())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("start armloop");
+    (child, run_dir)
+}
+
+fn finish(child: Child) -> (Option<i32>, String) {
+    let out = child.wait_with_output().unwrap();
+    let text = format!(
+        "{}{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    (out.status.code(), text)
+}
+
+#[test]
+fn plant_killed_controller_records_sensor_stale_within_5_ms_and_run_fails() {
+    let _s = serial();
+    let (child, run_dir) = start_run("kill_plant", "fi-kill-plant", "20");
+    let plant = wait_for_child(child.id(), "plant-emulator", Duration::from_secs(60));
+    wait_for_child(child.id(), "controller", Duration::from_secs(60));
+    std::thread::sleep(Duration::from_millis(1500));
+    let killed_ns = monotonic_ns();
+    kill(plant, SIGKILL);
+    let (code, text) = finish(child);
+    assert_ne!(code, Some(0), "armloop must fail when the plant dies:\n{text}");
+    assert!(text.contains("plant") || text.contains("controller"), "{text}");
+
+    let c = read_json(&run_dir.join("controller-report.json"));
+    let ev = events(&c, "safety.events");
+    let stale = ev.iter().find(|e| e.1 == "sensor_stale").unwrap_or_else(|| panic!("no sensor_stale: {ev:?}"));
+    let after_ms = (stale.0 as f64 - killed_ns as f64) / 1e6;
+    assert!(after_ms >= 0.0 && after_ms < 5.0, "sensor_stale {after_ms:.3} ms after the kill");
+    assert_eq!(c["end_reason"], "fault");
+    // From the fault on, every command was a brake with zero torque.
+    let csv = std::fs::read_to_string(run_dir.join("telemetry.csv")).unwrap();
+    let mut braking = false;
+    let mut after = 0;
+    for line in csv.lines().skip(1) {
+        let f: Vec<&str> = line.split(',').collect();
+        let flags: u32 = f[20].parse().unwrap();
+        if flags & 4 != 0 {
+            braking = true;
+        }
+        if braking {
+            after += 1;
+            assert_eq!(flags & 1, 0, "ENABLE sent after the fault: {line}");
+            assert_eq!((f[12], f[13]), ("0", "0"), "torque after the fault: {line}");
+        }
+    }
+    assert!(after >= 1, "no braking cycle recorded after the fault");
+    // Summary says why.
+    let s = read_json(&run_dir.join("summary.json"));
+    assert_eq!(s["safety"]["fault"], "sensor_stale");
+    assert_eq!(num(&s, "processes.plant-emulator.exit_code"), 128.0 + 9.0);
+}
+
+#[test]
+fn controller_killed_plant_brakes_within_timeout_and_next_run_starts_cleanly() {
+    let _s = serial();
+    let (child, run_dir) = start_run("kill_controller", "fi-kill-ctl", "20");
+    let ctl = wait_for_child(child.id(), "controller", Duration::from_secs(60));
+    std::thread::sleep(Duration::from_millis(1500));
+    let killed_ns = monotonic_ns();
+    kill(ctl, SIGKILL);
+    let (code, text) = finish(child);
+    assert_ne!(code, Some(0), "armloop must fail when the controller dies:\n{text}");
+
+    let p = read_json(&run_dir.join("plant-report.json"));
+    let ev = events(&p, "driver.events");
+    let stale = ev.iter().find(|e| e.1 == "command_stale").unwrap_or_else(|| panic!("no command_stale: {ev:?}"));
+    let after_ms = (stale.0 as f64 - killed_ns as f64) / 1e6;
+    let timeout_ms = 10.0; // the default command timeout at 1 kHz
+    assert!(after_ms >= 0.0 && after_ms <= timeout_ms + 1.0, "command_stale {after_ms:.3} ms after the kill");
+    assert!(num(&p, "driver.braked_ticks") > 0.0);
+    assert!(num(&p, "plant.final_dq.0").abs() == 0.0 && num(&p, "plant.final_dq.1").abs() == 0.0);
+    assert_eq!(num(&p, "plant.moved_while_braked_rad"), 0.0, "the arm moved while braked");
+
+    // The killed controller left a dead iceoryx2 node; the next run cleans it and starts.
+    let (child, run_dir) = start_run("after_kill", "fi-kill-ctl", "1");
+    let (code, text) = finish(child);
+    assert_eq!(code, Some(0), "the run after a SIGKILL failed:\n{text}");
+    let s = read_json(&run_dir.join("summary.json"));
+    assert_eq!(num(&s, "ipc.frames_lost"), 0.0);
+}
+
+#[test]
+fn controller_frozen_plant_brakes_and_motion_does_not_resume_after_sigcont() {
+    let _s = serial();
+    let (child, run_dir) = start_run("freeze_controller", "fi-freeze", "20");
+    let ctl = wait_for_child(child.id(), "controller", Duration::from_secs(60));
+    std::thread::sleep(Duration::from_millis(1500));
+    let stopped_ns = monotonic_ns();
+    kill(ctl, SIGSTOP);
+    std::thread::sleep(Duration::from_millis(300));
+    kill(ctl, SIGCONT);
+    let (code, text) = finish(child);
+    assert_ne!(code, Some(0), "a frozen controller must end the run as a failure:\n{text}");
+
+    let p = read_json(&run_dir.join("plant-report.json"));
+    let pev = events(&p, "driver.events");
+    let stale = pev.iter().find(|e| e.1 == "command_stale").unwrap_or_else(|| panic!("no command_stale: {pev:?}"));
+    let after_ms = (stale.0 as f64 - stopped_ns as f64) / 1e6;
+    // The timeout runs from the last command (at most one period before SIGSTOP) and is
+    // checked on the plant's ticks, which may themselves wake late.
+    let bound_ms = 10.0 + 1.0 + num(&p, "driver.tick_latency_us.max") / 1e3;
+    assert!(after_ms >= 0.0 && after_ms <= bound_ms, "command_stale {after_ms:.3} ms after SIGSTOP (bound {bound_ms:.3} ms)");
+    assert!(!pev.iter().any(|e| e.1 == "rearmed"), "the plant re-armed by itself: {pev:?}");
+    assert_eq!(num(&p, "plant.moved_while_braked_rad"), 0.0);
+
+    let c = read_json(&run_dir.join("controller-report.json"));
+    assert_eq!(c["end_reason"], "fault");
+    let cev = events(&c, "safety.events");
+    assert!(
+        cev.iter().any(|e| e.1 == "plant_braked" || e.1 == "sequence_gap" || e.1 == "sensor_stale"),
+        "the controller did not latch a fault after SIGCONT: {cev:?}"
+    );
+}
+
+#[test]
+fn a_second_controller_is_refused_naming_the_running_one() {
+    let _s = serial();
+    let (child, run_dir) = start_run("second_controller", "fi-second", "4");
+    let first = wait_for_child(child.id(), "controller", Duration::from_secs(60));
+    std::thread::sleep(Duration::from_millis(800));
+    let scenario = run_dir.join("scenario.toml");
+    let out = Command::new(bin("controller"))
+        .args(["--scenario", scenario.to_str().unwrap()])
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.contains(&format!("controller/fi-second (pid {first})")),
+        "the refusal does not name the running controller: {stderr}"
+    );
+    // And a second launcher for the same arm is refused before it starts anything.
+    let again = armloop(&["run", "--scenario", scenario.to_str().unwrap(), "--out", run_dir.join("x").to_str().unwrap()]);
+    let again_err = String::from_utf8_lossy(&again.stderr);
+    assert_eq!(again.status.code(), Some(2), "{again_err}");
+    assert!(again_err.contains("fi-second") && again_err.contains("pid"), "{again_err}");
+    // The running pair was not disturbed.
+    let (code, text) = finish(child);
+    assert_eq!(code, Some(0), "{text}");
+    let s = read_json(&run_dir.join("summary.json"));
+    assert!(s["safety"]["events"].as_array().unwrap().is_empty(), "{}", s["safety"]["events"]);
+    assert_eq!(num(&s, "ipc.frames_lost"), 0.0);
+}
+
+/// Mode bits of the files a run's services created in /dev/shm (our prefix, not iceoryx2's
+/// global counter file), as (name, mode).
+fn shm_modes() -> Vec<(String, u32)> {
+    use std::os::unix::fs::PermissionsExt;
+    let mut out = Vec::new();
+    for e in std::fs::read_dir("/dev/shm").unwrap().flatten() {
+        let name = e.file_name().to_string_lossy().to_string();
+        if name.starts_with("armloop_") && !name.ends_with(".global_mgmt") {
+            out.push((name, e.metadata().unwrap().permissions().mode() & 0o777));
+        }
+    }
+    out
+}
+
+#[test]
+fn another_local_user_cannot_publish_commands() {
+    let _s = serial();
+    assert_eq!(unsafe { libc::geteuid() }, 0, "this test runs the intruder as `nobody` and must start as root");
+    let (child, run_dir) = start_run("other_user", "fi-user", "4");
+    wait_for_child(child.id(), "controller", Duration::from_secs(60));
+    std::thread::sleep(Duration::from_millis(800));
+
+    // What iceoryx2 created for the arm is owner-only.
+    let modes = shm_modes();
+    assert!(!modes.is_empty(), "no shared-memory segments found");
+    for (name, mode) in &modes {
+        assert_eq!(mode & 0o022, 0, "{name} is writable by group or others: {mode:o}");
+    }
+
+    // An unprivileged user trying to be the controller of the running arm is refused.
+    let scenario = std::env::temp_dir().join("armloop-fi-user-scenario.toml");
+    std::fs::copy(run_dir.join("scenario.toml"), &scenario).unwrap();
+    let out = Command::new("runuser")
+        .args(["-u", "nobody", "--"])
+        .arg(bin("controller"))
+        .args(["--scenario", scenario.to_str().unwrap()])
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_ne!(out.status.code(), Some(0), "nobody could run a controller on root's arm: {stderr}");
+    assert!(stderr.contains("controller: error"), "{stderr}");
+
+    let (code, text) = finish(child);
+    assert_eq!(code, Some(0), "{text}");
+    let s = read_json(&run_dir.join("summary.json"));
+    assert!(s["safety"]["events"].as_array().unwrap().is_empty(), "{}", s["safety"]["events"]);
+    assert_eq!(num(&s, "ipc.frames_lost"), 0.0);
+    let _ = std::fs::remove_file(&scenario);
+}

@@ -1,0 +1,141 @@
+//! The in-process measurements of `armloop bench`: (a) a bare `clock_nanosleep` loop with the
+//! controller's real-time set-up (what cyclictest measures), and (d) the duration of one step of
+//! every control law and of one whole controller cycle without IPC, each timed one by one so
+//! that percentiles (not only a mean) come out.
+
+use crate::error::ToolError;
+use armloop_rt::{
+    apply_rt_setup, Clock, EventLog, LatencyHistogram, MonotonicClock, Percentiles, RtReport,
+    RtRequest, TerminationFlag, Ticker,
+};
+use controller::laws::{Law, LawInput};
+use controller::ControllerCycle;
+use ipc_types::SensorFrame;
+use scenarios::Scenario;
+
+/// What the bare loop measured.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct BareRun {
+    /// Thread resumed − release (µs).
+    pub wakeup_us: Percentiles,
+    pub cycles: u64,
+    pub skipped_releases: u64,
+    pub rt: RtReport,
+}
+
+/// A bare periodic loop: sleep to the release, note the wake-up latency, nothing else.
+pub fn run_bare(period_ns: u64, duration_ns: u64, rt: &RtRequest, stop: &TerminationFlag) -> Result<BareRun, ToolError> {
+    let mut hist = LatencyHistogram::new()?;
+    let (_guard, rt_report) = apply_rt_setup("bare-loop", rt);
+    let mut clock = MonotonicClock;
+    let t0 = (clock.now_ns() / period_ns + 2) * period_ns;
+    let mut ticker = Ticker::new(t0, period_ns)?;
+    let total = duration_ns / period_ns;
+    let mut cycles = 0u64;
+    while !stop.is_raised() {
+        let Some(r) = ticker.wait_next(&mut clock) else {
+            continue;
+        };
+        if r.index >= total {
+            break;
+        }
+        hist.record_ns(r.wakeup_latency_ns());
+        cycles += 1;
+    }
+    Ok(BareRun {
+        wakeup_us: hist.percentiles_us(),
+        cycles,
+        skipped_releases: ticker.skipped_total(),
+        rt: rt_report,
+    })
+}
+
+/// The duration of one step of something (µs).
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct StepTiming {
+    /// "law <name>" or "controller cycle".
+    pub what: String,
+    /// The scenario it was built from.
+    pub scenario: String,
+    pub step_us: Percentiles,
+}
+
+fn time_steps(iterations: u64, mut step: impl FnMut(u64)) -> Result<Percentiles, ToolError> {
+    let mut hist = LatencyHistogram::new()?;
+    // Warm the caches and branch predictors first.
+    for k in 0..iterations / 10 {
+        step(k);
+    }
+    for k in 0..iterations {
+        let a = MonotonicClock::now();
+        step(k);
+        let b = MonotonicClock::now();
+        hist.record_ns(b.saturating_sub(a));
+    }
+    Ok(hist.percentiles_us())
+}
+
+/// Times `iterations` steps of every law found in the shipped scenarios (the first scenario of
+/// each law), and of the default scenario's whole controller cycle without IPC.
+pub fn time_law_steps(iterations: u64, rt: &RtRequest) -> Result<(Vec<StepTiming>, RtReport), ToolError> {
+    let (_guard, rt_report) = apply_rt_setup("law-steps", rt);
+    let mut out = Vec::new();
+    let mut seen = Vec::new();
+    for (name, _) in scenarios::BUILTIN_SCENARIOS {
+        let Ok(s) = Scenario::builtin(name) else {
+            continue;
+        };
+        let arm = arm_model::Arm::new(&s.arm);
+        let Some(mut law) = Law::from_config(&s.controller, &arm) else {
+            continue;
+        };
+        let law_name = law.name();
+        if seen.contains(&law_name) {
+            continue;
+        }
+        seen.push(law_name);
+        let Some(cycle) = ControllerCycle::from_scenario(&s) else {
+            continue;
+        };
+        let mut trajectory = cycle.trajectory().clone();
+        let q0 = arm_model::Vec2::new(s.plant.initial_q[0], s.plant.initial_q[1]);
+        let period_s = s.timing.period_ns() as f64 * 1e-9;
+        let span = trajectory.duration_s().max(period_s);
+        let step_us = time_steps(iterations, |k| {
+            let t = (k as f64 * period_s) % span;
+            let input = LawInput {
+                t_s: t,
+                q: q0,
+                dq: arm_model::Vec2::zeros(),
+                reference: trajectory.sample(t),
+            };
+            let _ = std::hint::black_box(law.step(std::hint::black_box(&input), period_s));
+        })?;
+        out.push(StepTiming {
+            what: format!("law {law_name}"),
+            scenario: s.name.clone(),
+            step_us,
+        });
+    }
+    let s = Scenario::builtin(scenarios::DEFAULT_SCENARIO)?;
+    if let Some(mut cycle) = ControllerCycle::from_scenario(&s) {
+        let mut events = EventLog::with_capacity(1024);
+        let period_ns = s.timing.period_ns();
+        let mut frame = SensorFrame::zeroed();
+        frame.q = s.plant.initial_q;
+        let step_us = time_steps(iterations, |k| {
+            let now = 1_000_000_000 + k * period_ns;
+            frame.header.sequence = k + 1;
+            frame.header.sample_time_ns = now;
+            frame.header.publish_time_ns = now;
+            let t_s = (k as f64 * period_ns as f64 * 1e-9) % 7.0;
+            std::hint::black_box(cycle.step(t_s, now + 1_000, Some(&frame), &mut events));
+        })?;
+        out.push(StepTiming {
+            what: "controller cycle (no IPC)".to_string(),
+            scenario: s.name.clone(),
+            step_us,
+        });
+    }
+    Ok((out, rt_report))
+}

@@ -1,0 +1,76 @@
+//! The bodies of the `report`, `bench`, `doctor` and `__pong` subcommands: run, print, and
+//! turn the outcome into the process exit status (main.rs only parses arguments).
+
+use crate::{bench, doctor, pingpong, report};
+use armloop_rt::RtRequest;
+use std::path::Path;
+use std::process::ExitCode;
+
+/// `armloop report DIR`.
+pub fn report(dir: &Path) -> ExitCode {
+    match report::build(dir) {
+        Ok(r) => {
+            print!("{}", report::render(&r));
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("armloop report: error: {e}");
+            ExitCode::from(2)
+        }
+    }
+}
+
+/// `armloop bench`.
+pub fn bench(req: &bench::BenchRequest) -> ExitCode {
+    match bench::run(req) {
+        Ok((dir, r)) => {
+            print!("{}", bench::render(&r, &dir));
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("armloop bench: error: {e}");
+            ExitCode::from(2)
+        }
+    }
+}
+
+/// `armloop doctor`: 0 when every check is OK, 1 with warnings, 2 with failures.
+pub fn doctor(clean_nodes: bool) -> ExitCode {
+    if clean_nodes {
+        let (cleaned, failed) = ipc_types::cleanup_dead_nodes();
+        println!("armloop doctor: removed the resources of {cleaned} dead iceoryx2 node(s), {failed} could not be removed");
+    }
+    let base = scenarios::Scenario::builtin(scenarios::DEFAULT_SCENARIO).ok();
+    let priority = base
+        .as_ref()
+        .and_then(|s| s.rt.controller.fifo_priority)
+        .unwrap_or(80);
+    let cpus: Vec<usize> = base
+        .as_ref()
+        .map(|s| [s.rt.controller.cpu, s.rt.plant.cpu].into_iter().flatten().collect())
+        .unwrap_or_default();
+    let checks = doctor::run_checks(priority, &cpus);
+    print!("{}", doctor::render(&checks));
+    match doctor::worst(&checks) {
+        doctor::Level::Ok => ExitCode::SUCCESS,
+        doctor::Level::Warn => ExitCode::from(1),
+        doctor::Level::Fail => ExitCode::from(2),
+    }
+}
+
+/// `armloop __pong` (bench internal).
+pub fn pong(arm: &str, priority: u8, cpu: Option<usize>, max_s: f64) -> ExitCode {
+    let rt = RtRequest {
+        fifo_priority: Some(priority),
+        cpu,
+        lock_memory: true,
+        hold_cpu_dma_latency: true,
+    };
+    match pingpong::run_pong(arm, &rt, max_s) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("armloop __pong: error: {e}");
+            ExitCode::from(2)
+        }
+    }
+}

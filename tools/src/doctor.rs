@@ -1,0 +1,453 @@
+//! `armloop doctor`: checks what real-time operation needs on this host (SCHED_FIFO,
+//! RLIMIT_RTPRIO, RLIMIT_MEMLOCK, the kernel's preemption model, isolated CPUs,
+//! /dev/cpu_dma_latency, sched_rt_runtime_us, /dev/shm space, stale iceoryx2 nodes) and says
+//! what to change. Exit status 0 only when every check is OK.
+//!
+//! The parsers work on text (so they are tested on fixed strings); [`run_checks`] reads the host.
+
+/// How a check came out.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, serde::Serialize)]
+pub enum Level {
+    Ok,
+    Warn,
+    Fail,
+}
+
+impl Level {
+    fn tag(self) -> &'static str {
+        match self {
+            Self::Ok => "OK  ",
+            Self::Warn => "WARN",
+            Self::Fail => "FAIL",
+        }
+    }
+}
+
+/// One check: what was found, and what to change when it is not OK.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Check {
+    pub name: &'static str,
+    pub level: Level,
+    pub found: String,
+    /// The exact command or setting to change ("" when OK).
+    pub fix: String,
+}
+
+fn check(name: &'static str, level: Level, found: impl Into<String>, fix: impl Into<String>) -> Check {
+    Check {
+        name,
+        level,
+        found: found.into(),
+        fix: fix.into(),
+    }
+}
+
+/// A soft/hard resource limit as /proc/<pid>/limits shows it (`None` = unlimited).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Limit {
+    pub soft: Option<u64>,
+    pub hard: Option<u64>,
+}
+
+/// Finds the limit named `name` (e.g. "Max realtime priority") in /proc/self/limits text.
+pub fn parse_limit(limits: &str, name: &str) -> Option<Limit> {
+    let line = limits.lines().find(|l| l.starts_with(name))?;
+    let rest = line[name.len()..].split_whitespace().collect::<Vec<_>>();
+    let value = |s: &str| -> Option<Option<u64>> {
+        if s == "unlimited" {
+            Some(None)
+        } else {
+            s.parse::<u64>().ok().map(Some)
+        }
+    };
+    Some(Limit {
+        soft: value(rest.first()?)?,
+        hard: value(rest.get(1)?)?,
+    })
+}
+
+/// Parses a kernel CPU list ("1-3,5" → [1, 2, 3, 5]); empty text is no CPU.
+pub fn parse_cpu_list(text: &str) -> Option<Vec<usize>> {
+    let mut out = Vec::new();
+    for part in text.trim().split(',').filter(|p| !p.is_empty()) {
+        // isolcpus= may carry flags first: "domain,managed_irq,1-3".
+        if part.chars().all(|c| c.is_ascii_alphabetic() || c == '_') {
+            continue;
+        }
+        match part.split_once('-') {
+            Some((a, b)) => {
+                let (a, b) = (a.parse::<usize>().ok()?, b.parse::<usize>().ok()?);
+                if b < a {
+                    return None;
+                }
+                out.extend(a..=b);
+            }
+            None => out.push(part.parse().ok()?),
+        }
+    }
+    Some(out)
+}
+
+/// The value of `key=` on a kernel command line.
+pub fn cmdline_value<'a>(cmdline: &'a str, key: &str) -> Option<&'a str> {
+    cmdline
+        .split_whitespace()
+        .find_map(|w| w.strip_prefix(key).and_then(|v| v.strip_prefix('=')))
+}
+
+/// Judges the preemption model string of [`armloop_rt::kernel_preempt_model`].
+pub fn judge_preempt(model: &str) -> Check {
+    let name = "kernel preemption";
+    if model == "PREEMPT_RT" {
+        return check(name, Level::Ok, "PREEMPT_RT", "");
+    }
+    let fix_rt = "install a PREEMPT_RT kernel (Debian: `apt-get install linux-image-rt-amd64`, then reboot into it)";
+    if model.contains("(full)") || model == "PREEMPT" {
+        check(
+            name,
+            Level::Warn,
+            format!("{model}: fully preemptible but not real-time; tails of a few hundred µs remain"),
+            fix_rt,
+        )
+    } else if model.starts_with("PREEMPT_DYNAMIC") {
+        check(
+            name,
+            Level::Warn,
+            format!("{model}: generic kernel, not PREEMPT_RT; ms-long latency tails are expected"),
+            format!("{fix_rt}; or at least boot with `preempt=full` (GRUB_CMDLINE_LINUX in /etc/default/grub, `update-grub`, reboot)"),
+        )
+    } else {
+        check(
+            name,
+            Level::Warn,
+            format!("{model}: not preemptible; ms-long latency tails are expected"),
+            fix_rt,
+        )
+    }
+}
+
+/// Judges `/proc/sys/kernel/sched_rt_runtime_us`.
+pub fn judge_rt_runtime(text: &str) -> Check {
+    let name = "sched_rt_runtime_us";
+    match text.trim().parse::<i64>() {
+        Ok(-1) => check(
+            name,
+            Level::Warn,
+            "-1: real-time throttling off; a runaway SCHED_FIFO thread can hang its CPU",
+            "`sysctl -w kernel.sched_rt_runtime_us=950000` (armloop never spins, it needs no more)",
+        ),
+        Ok(v) if v >= 900_000 => check(
+            name,
+            Level::Ok,
+            format!("{v} of 1000000 µs: a FIFO thread that spins is paused {} ms each second; armloop's loops sleep to absolute times, so this never bites", (1_000_000 - v) / 1000),
+            "",
+        ),
+        Ok(v) => check(
+            name,
+            Level::Warn,
+            format!("{v} of 1000000 µs: real-time threads are throttled for {} ms each second", (1_000_000 - v) / 1000),
+            "`sysctl -w kernel.sched_rt_runtime_us=950000`",
+        ),
+        Err(_) => check(name, Level::Warn, format!("unreadable ({:?})", text.trim()), "check /proc/sys/kernel/sched_rt_runtime_us"),
+    }
+}
+
+/// Judges the real-time priority limit for `priority` (root bypasses it).
+pub fn judge_rtprio(limit: Option<Limit>, root: bool, priority: u8) -> Check {
+    let name = "RLIMIT_RTPRIO";
+    let fix = format!("add `<user> - rtprio {priority}` to /etc/security/limits.conf (or `LimitRTPRIO={priority}` in the systemd unit), or run as root");
+    match limit {
+        _ if root => check(name, Level::Ok, "running as root (CAP_SYS_NICE): the limit does not apply", ""),
+        Some(Limit { soft: None, .. }) => check(name, Level::Ok, "unlimited", ""),
+        Some(Limit { soft: Some(v), .. }) if v >= u64::from(priority) => check(name, Level::Ok, format!("{v} ≥ {priority}"), ""),
+        Some(Limit { soft: Some(v), .. }) => check(name, Level::Fail, format!("{v} < priority {priority}: SCHED_FIFO will be refused"), fix),
+        None => check(name, Level::Warn, "not found in /proc/self/limits", fix),
+    }
+}
+
+/// Bytes of locked memory the daemons need at least (mlockall of a process with iceoryx2's
+/// shared memory mapped).
+pub const MEMLOCK_NEEDED: u64 = 256 << 20;
+
+/// Judges the locked-memory limit (root bypasses it).
+pub fn judge_memlock(limit: Option<Limit>, root: bool) -> Check {
+    let name = "RLIMIT_MEMLOCK";
+    let fix = "add `<user> - memlock unlimited` to /etc/security/limits.conf (or `LimitMEMLOCK=infinity` in the systemd unit), or run as root";
+    match limit {
+        _ if root => check(name, Level::Ok, "running as root (CAP_IPC_LOCK): the limit does not apply", ""),
+        Some(Limit { soft: None, .. }) => check(name, Level::Ok, "unlimited", ""),
+        Some(Limit { soft: Some(v), .. }) if v >= MEMLOCK_NEEDED => check(name, Level::Ok, format!("{} MiB", v >> 20), ""),
+        Some(Limit { soft: Some(v), .. }) => check(
+            name,
+            Level::Fail,
+            format!("{} KiB: mlockall will be refused, pages may fault in the loop", v >> 10),
+            fix,
+        ),
+        None => check(name, Level::Warn, "not found in /proc/self/limits", fix),
+    }
+}
+
+/// Judges the isolated CPUs against the CPUs the daemons are pinned to.
+pub fn judge_isolated(isolated: &[usize], nohz_full: &[usize], wanted: &[usize]) -> Check {
+    let name = "isolated CPUs";
+    let cpus: Vec<String> = wanted.iter().map(usize::to_string).collect();
+    let fix = format!(
+        "boot with `isolcpus={0} nohz_full={0} rcu_nocbs={0}` (GRUB_CMDLINE_LINUX in /etc/default/grub, `update-grub`, reboot); needs a CPU left for the rest",
+        cpus.join(",")
+    );
+    if isolated.is_empty() {
+        return check(name, Level::Warn, "none: the loops share their CPUs with everything else", fix);
+    }
+    let missing: Vec<String> = wanted
+        .iter()
+        .filter(|c| !isolated.contains(c))
+        .map(usize::to_string)
+        .collect();
+    let found = format!("isolated {:?}, nohz_full {:?}", isolated, nohz_full);
+    if missing.is_empty() {
+        check(name, Level::Ok, found, "")
+    } else {
+        check(name, Level::Warn, format!("{found}; CPU(s) {} used by armloop are not isolated", missing.join(",")), fix)
+    }
+}
+
+/// Judges the free space of /dev/shm (bytes).
+pub fn judge_shm(free: Option<u64>) -> Check {
+    let name = "/dev/shm space";
+    let fix = "`mount -o remount,size=512M /dev/shm` (containers: `--shm-size=512m` and `--ipc=host`)";
+    match free {
+        Some(b) if b >= 64 << 20 => check(name, Level::Ok, format!("{} MiB free", b >> 20), ""),
+        Some(b) => check(name, Level::Fail, format!("{} MiB free: iceoryx2 may fail to create its shared memory", b >> 20), fix),
+        None => check(name, Level::Fail, "no /dev/shm", fix),
+    }
+}
+
+/// Judges the iceoryx2 nodes of armloop found on the host.
+pub fn judge_nodes(nodes: &[ipc_types::PeerNode]) -> Check {
+    let name = "iceoryx2 nodes";
+    let dead: Vec<String> = nodes.iter().filter(|n| !n.alive).map(|n| format!("{} (pid {})", n.name, n.pid)).collect();
+    let alive: Vec<String> = nodes.iter().filter(|n| n.alive).map(|n| format!("{} (pid {})", n.name, n.pid)).collect();
+    let live_note = if alive.is_empty() {
+        "no live armloop node".to_string()
+    } else {
+        format!("live: {} (those arms are in use)", alive.join(", "))
+    };
+    if dead.is_empty() {
+        check(name, Level::Ok, format!("no stale node; {live_note}"), "")
+    } else {
+        check(
+            name,
+            Level::Warn,
+            format!("stale (dead) nodes: {}; {live_note}", dead.join(", ")),
+            "`armloop doctor --clean-nodes` (`armloop run` also removes them at start)",
+        )
+    }
+}
+
+/// Tries SCHED_FIFO at `priority` on a throw-away thread.
+fn try_fifo(priority: u8) -> Result<(), String> {
+    let handle = std::thread::spawn(move || {
+        let param = libc::sched_param {
+            sched_priority: i32::from(priority),
+        };
+        // SAFETY: sets the policy of this (throw-away) thread with a valid parameter struct.
+        let rc = unsafe { libc::pthread_setschedparam(libc::pthread_self(), libc::SCHED_FIFO, &param) };
+        if rc == 0 {
+            Ok(())
+        } else {
+            Err(std::io::Error::from_raw_os_error(rc).to_string())
+        }
+    });
+    handle.join().unwrap_or_else(|_| Err("the test thread panicked".to_string()))
+}
+
+fn shm_free_bytes() -> Option<u64> {
+    let path = std::ffi::CString::new("/dev/shm").ok()?;
+    // SAFETY: statvfs fills the struct we own; the path is a valid C string.
+    let mut st: libc::statvfs = unsafe { core::mem::zeroed() };
+    let rc = unsafe { libc::statvfs(path.as_ptr(), &mut st) };
+    (rc == 0).then(|| st.f_bavail as u64 * st.f_frsize as u64)
+}
+
+fn read(path: &str) -> String {
+    std::fs::read_to_string(path).unwrap_or_default()
+}
+
+/// Runs every check on this host for a controller at `priority` pinned with the plant to `cpus`.
+pub fn run_checks(priority: u8, cpus: &[usize]) -> Vec<Check> {
+    // SAFETY: geteuid has no preconditions.
+    let root = unsafe { libc::geteuid() } == 0;
+    let limits = read("/proc/self/limits");
+    let mut out = Vec::new();
+    out.push(match try_fifo(priority) {
+        Ok(()) => check("SCHED_FIFO", Level::Ok, format!("permitted (priority {priority} set on a test thread)"), ""),
+        Err(e) => check(
+            "SCHED_FIFO",
+            Level::Fail,
+            format!("refused at priority {priority}: {e}"),
+            format!("run as root, or `setcap cap_sys_nice+ep $(which controller plant-emulator)`, or raise RLIMIT_RTPRIO to {priority}"),
+        ),
+    });
+    out.push(judge_rtprio(parse_limit(&limits, "Max realtime priority"), root, priority));
+    out.push(judge_memlock(parse_limit(&limits, "Max locked memory"), root));
+    out.push(judge_preempt(&armloop_rt::kernel_preempt_model()));
+    let cmdline = read("/proc/cmdline");
+    let isolated = parse_cpu_list(&read("/sys/devices/system/cpu/isolated"))
+        .filter(|v| !v.is_empty())
+        .or_else(|| cmdline_value(&cmdline, "isolcpus").and_then(parse_cpu_list))
+        .unwrap_or_default();
+    let nohz = parse_cpu_list(&read("/sys/devices/system/cpu/nohz_full")).unwrap_or_default();
+    out.push(judge_isolated(&isolated, &nohz, cpus));
+    out.push(
+        match std::fs::OpenOptions::new().write(true).open("/dev/cpu_dma_latency") {
+            Ok(_) => check("/dev/cpu_dma_latency", Level::Ok, "writable: the daemons hold it at 0 µs while running (idle CPUs keep polling)", ""),
+            Err(e) => check(
+                "/dev/cpu_dma_latency",
+                Level::Warn,
+                format!("cannot open for writing ({e}): idle CPUs sleep deeply and wake-ups take ~4x longer on a VM"),
+                "run as root, or a udev rule `KERNEL==\"cpu_dma_latency\", GROUP=\"realtime\", MODE=\"0660\"` and add the user to that group",
+            ),
+        },
+    );
+    out.push(judge_rt_runtime(&read("/proc/sys/kernel/sched_rt_runtime_us")));
+    out.push(judge_shm(shm_free_bytes()));
+    let online = std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1);
+    let missing: Vec<String> = cpus.iter().filter(|c| **c >= online).map(usize::to_string).collect();
+    out.push(if missing.is_empty() {
+        check("CPUs", Level::Ok, format!("{online} online; controller and plant pinned to {cpus:?}"), "")
+    } else {
+        check(
+            "CPUs",
+            Level::Fail,
+            format!("{online} online; CPU(s) {} named by the scenario's [rt] do not exist", missing.join(",")),
+            "set `cpu` in [rt.controller] and [rt.plant] to existing CPUs",
+        )
+    });
+    out.push(judge_nodes(&ipc_types::list_nodes()));
+    out
+}
+
+/// The printed table and the verdict.
+pub fn render(checks: &[Check]) -> String {
+    let mut out = String::from("armloop doctor: what real-time operation needs on this host\n");
+    for c in checks {
+        out += &format!("  {}  {:<22} {}\n", c.level.tag(), c.name, c.found);
+        if !c.fix.is_empty() {
+            out += &format!("        {:<22} → {}\n", "", c.fix);
+        }
+    }
+    let count = |l: Level| checks.iter().filter(|c| c.level == l).count();
+    out += &format!(
+        "verdict: {} OK, {} WARN, {} FAIL: {}\n",
+        count(Level::Ok),
+        count(Level::Warn),
+        count(Level::Fail),
+        match worst(checks) {
+            Level::Ok => "fit for real-time operation",
+            Level::Warn => "runs, but latency tails will be long (see WARN lines)",
+            Level::Fail => "real-time operation will be refused or degraded (see FAIL lines)",
+        }
+    );
+    out
+}
+
+/// The worst level of all checks.
+pub fn worst(checks: &[Check]) -> Level {
+    checks.iter().map(|c| c.level).max().unwrap_or(Level::Ok)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const LIMITS: &str = "Limit                     Soft Limit           Hard Limit           Units     \n\
+Max cpu time              unlimited            unlimited            seconds   \n\
+Max locked memory         8388608              8388608              bytes     \n\
+Max realtime priority     0                    0                    \n\
+Max realtime timeout      unlimited            unlimited            us        \n";
+
+    #[test]
+    fn limits_are_parsed_from_proc_text() {
+        assert_eq!(
+            parse_limit(LIMITS, "Max locked memory"),
+            Some(Limit { soft: Some(8_388_608), hard: Some(8_388_608) })
+        );
+        assert_eq!(parse_limit(LIMITS, "Max realtime priority"), Some(Limit { soft: Some(0), hard: Some(0) }));
+        assert_eq!(parse_limit(LIMITS, "Max realtime timeout"), Some(Limit { soft: None, hard: None }));
+        assert_eq!(parse_limit(LIMITS, "Max nothing"), None);
+    }
+
+    #[test]
+    fn a_user_with_the_default_limits_fails_both() {
+        let rt = judge_rtprio(parse_limit(LIMITS, "Max realtime priority"), false, 80);
+        assert_eq!(rt.level, Level::Fail);
+        assert!(rt.fix.contains("rtprio 80"), "{}", rt.fix);
+        let mem = judge_memlock(parse_limit(LIMITS, "Max locked memory"), false);
+        assert_eq!(mem.level, Level::Fail);
+        assert!(mem.found.contains("8192 KiB"), "{}", mem.found);
+        assert_eq!(judge_rtprio(parse_limit(LIMITS, "Max realtime priority"), true, 80).level, Level::Ok);
+        assert_eq!(judge_memlock(None, true).level, Level::Ok);
+    }
+
+    #[test]
+    fn cpu_lists_and_the_command_line() {
+        assert_eq!(parse_cpu_list("1-3,5\n"), Some(vec![1, 2, 3, 5]));
+        assert_eq!(parse_cpu_list(""), Some(vec![]));
+        assert_eq!(parse_cpu_list("domain,managed_irq,2-3"), Some(vec![2, 3]));
+        assert_eq!(parse_cpu_list("3-1"), None);
+        assert_eq!(parse_cpu_list("x"), Some(vec![]));
+        let cmd = "BOOT_IMAGE=/vmlinuz root=/dev/vda1 isolcpus=1 nohz_full=1 preempt=none";
+        assert_eq!(cmdline_value(cmd, "isolcpus"), Some("1"));
+        assert_eq!(cmdline_value(cmd, "preempt"), Some("none"));
+        assert_eq!(cmdline_value(cmd, "rcu_nocbs"), None);
+    }
+
+    #[test]
+    fn isolation_is_judged_against_the_pinned_cpus() {
+        assert_eq!(judge_isolated(&[], &[], &[0, 1]).level, Level::Warn);
+        assert_eq!(judge_isolated(&[1], &[1], &[1]).level, Level::Ok);
+        let c = judge_isolated(&[1], &[], &[0, 1]);
+        assert_eq!(c.level, Level::Warn);
+        assert!(c.found.contains("CPU(s) 0"), "{}", c.found);
+        assert!(c.fix.contains("isolcpus=0,1"), "{}", c.fix);
+    }
+
+    #[test]
+    fn preemption_models_are_judged() {
+        assert_eq!(judge_preempt("PREEMPT_RT").level, Level::Ok);
+        let c = judge_preempt("PREEMPT_DYNAMIC(none)");
+        assert_eq!(c.level, Level::Warn);
+        assert!(c.fix.contains("linux-image-rt") && c.fix.contains("preempt=full"), "{}", c.fix);
+        assert_eq!(judge_preempt("PREEMPT_DYNAMIC(full)").level, Level::Warn);
+        assert_eq!(judge_preempt("voluntary/none").level, Level::Warn);
+    }
+
+    #[test]
+    fn rt_runtime_values_are_judged() {
+        assert_eq!(judge_rt_runtime("950000\n").level, Level::Ok);
+        assert_eq!(judge_rt_runtime("-1").level, Level::Warn);
+        assert_eq!(judge_rt_runtime("500000").level, Level::Warn);
+        assert_eq!(judge_rt_runtime("garbage").level, Level::Warn);
+    }
+
+    #[test]
+    fn shm_and_nodes() {
+        assert_eq!(judge_shm(Some(1 << 30)).level, Level::Ok);
+        assert_eq!(judge_shm(Some(1 << 20)).level, Level::Fail);
+        assert_eq!(judge_shm(None).level, Level::Fail);
+        let dead = ipc_types::PeerNode { name: "controller/arm0".to_string(), pid: 42, alive: false };
+        let c = judge_nodes(&[dead]);
+        assert_eq!(c.level, Level::Warn);
+        assert!(c.found.contains("controller/arm0 (pid 42)") && c.fix.contains("--clean-nodes"));
+        assert_eq!(judge_nodes(&[]).level, Level::Ok);
+    }
+
+    #[test]
+    fn the_verdict_is_the_worst_check() {
+        let ok = check("a", Level::Ok, "", "");
+        let warn = check("b", Level::Warn, "", "x");
+        assert_eq!(worst(std::slice::from_ref(&ok)), Level::Ok);
+        assert_eq!(worst(&[ok.clone(), warn.clone()]), Level::Warn);
+        assert!(render(&[ok, warn]).contains("1 OK, 1 WARN, 0 FAIL"));
+    }
+}

@@ -1,0 +1,298 @@
+//! `armloop simulate`: a scenario offline in one process, controller and plant in lockstep on
+//! a simulated clock, faster than real time. It runs the very code of the daemons: the same
+//! `ControllerCycle`, the same `EmulatedArm` driven through `hw_driver::Hardware` and
+//! `hw_driver::CommandGuard`, sensor frames built by `hw_driver::sensor_frame`, rows written by
+//! the controller's telemetry writer. It writes the same `telemetry.csv` and `summary.json`
+//! (mode "offline") as `armloop run`, and repeats bit for bit.
+//!
+//! The schedule is the daemons' nominal one: plant tick k at k T samples the sensors, applies
+//! the commands that arrived since tick k−1 and holds them until tick k+1; controller cycle k
+//! runs `controller_phase` T later on the frame of tick k, so its command is applied from tick
+//! k+1 (timer trigger) or, with `trigger = "sensor"`, at once within tick k.
+
+use crate::error::ToolError;
+use crate::launcher::{resolve_scenario, RunRequest};
+use crate::run_dir;
+use crate::summary::{self, Summary};
+use armloop_rt::{EventLog, HostFacts, RtReport};
+use controller::report::{IpcSummary, RtSummary, SafetySummary};
+use controller::telemetry::{write_row, CSV_HEADER};
+use controller::timing::ControllerTiming;
+use controller::tracking::TrackingStats;
+use controller::{ControllerCycle, ControllerReport};
+use hw_driver::{sensor_frame, CommandGuard, Decision, Hardware};
+use ipc_types::{CommandFrame, SensorFrame, TelemetryFrame};
+use plant_emulator::EmulatedArm;
+use scenarios::{Scenario, TriggerMode};
+use std::collections::BTreeMap;
+use std::io::{BufWriter, Write};
+use std::path::{Path, PathBuf};
+
+/// The plant's first tick (ns): any non-zero origin; sequence numbers and times start here.
+const T0_NS: u64 = 1_000_000_000;
+
+/// What `armloop simulate` was asked to do.
+#[derive(Debug, Clone, Default)]
+pub struct SimulateRequest {
+    pub scenario: Option<PathBuf>,
+    pub duration_s: Option<f64>,
+    pub out: Option<PathBuf>,
+}
+
+/// What an offline run produced.
+#[derive(Debug)]
+pub struct SimOutcome {
+    pub dir: PathBuf,
+    pub summary: Summary,
+}
+
+fn file_err(path: &Path, e: impl std::fmt::Display) -> ToolError {
+    ToolError::File {
+        file: path.display().to_string(),
+        reason: e.to_string(),
+    }
+}
+
+/// Loads the scenario (or the default), runs it offline and writes the run folder.
+pub fn simulate(req: &SimulateRequest) -> Result<SimOutcome, ToolError> {
+    let (scenario, file) = resolve_scenario(&RunRequest {
+        scenario: req.scenario.clone(),
+        duration_s: req.duration_s,
+        out: req.out.clone(),
+    })?;
+    let dir = run_dir::create(req.out.as_deref())?;
+    run_dir::write(&dir, "scenario.toml", &scenario.to_toml_string()?)?;
+    let summary = simulate_into(&scenario, &file, &dir)?;
+    Ok(SimOutcome { dir, summary })
+}
+
+/// `armloop simulate`: runs, prints the summary, and returns the exit code.
+pub fn command(req: &SimulateRequest) -> std::process::ExitCode {
+    match simulate(req) {
+        Ok(o) => {
+            print!("{}", summary::render(&o.summary, &o.dir.display().to_string()));
+            if let Some(f) = &o.summary.safety.fault {
+                eprintln!("armloop: the run ended on a latched fault: {f}");
+                return std::process::ExitCode::from(1);
+            }
+            std::process::ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("armloop: error: {e}");
+            std::process::ExitCode::from(2)
+        }
+    }
+}
+
+/// Runs `scenario` offline, writing `telemetry.csv` and `summary.json` into `dir`.
+pub fn simulate_into(scenario: &Scenario, file: &str, dir: &Path) -> Result<Summary, ToolError> {
+    let csv_path = dir.join("telemetry.csv");
+    let f = std::fs::File::create(&csv_path).map_err(|e| file_err(&csv_path, e))?;
+    let mut w = BufWriter::with_capacity(1 << 20, f);
+    writeln!(w, "{CSV_HEADER}").map_err(|e| file_err(&csv_path, e))?;
+    let report = run_lockstep(scenario, file, |frame| write_row(&mut w, frame))
+        .map_err(|e| match e {
+            LockstepError::Tool(t) => t,
+            LockstepError::Io(io) => file_err(&csv_path, io),
+        })?;
+    w.flush().map_err(|e| file_err(&csv_path, e))?;
+    let summary = summary::build(&report, None, "offline", BTreeMap::new());
+    let text = serde_json::to_string_pretty(&summary).map_err(|e| file_err(&dir.join("summary.json"), e))?;
+    run_dir::write(dir, "summary.json", &text)?;
+    Ok(summary)
+}
+
+/// Why the lockstep loop stopped early.
+#[derive(Debug)]
+pub enum LockstepError {
+    Tool(ToolError),
+    Io(std::io::Error),
+}
+
+impl From<ToolError> for LockstepError {
+    fn from(e: ToolError) -> Self {
+        Self::Tool(e)
+    }
+}
+
+/// The plant's side of one tick after sampling, as the driver loop does it: take the pending
+/// command (if any) through the command guard, then apply it or brake. `last` is the echo
+/// state (sequence, sample time, round trip) the next sensor frame reports.
+fn plant_apply(
+    hw: &mut EmulatedArm,
+    guard: &mut CommandGuard,
+    pending: &mut Option<CommandFrame>,
+    rx_ns: u64,
+    last: &mut (u64, u64, u64),
+    events: &mut EventLog,
+) -> Result<(), ToolError> {
+    if let Some(cmd) = pending.take() {
+        if guard.on_command(&cmd, rx_ns, events) {
+            last.0 = cmd.header.sequence;
+            last.1 = cmd.header.sample_time_ns;
+            if cmd.header.echo_sample_time_ns > 0 {
+                last.2 = rx_ns.saturating_sub(cmd.header.echo_sample_time_ns);
+            }
+        }
+    }
+    match guard.decide(rx_ns, events) {
+        Decision::Apply(a) => hw
+            .write(&a, rx_ns)
+            .map_err(|e| ToolError::RunFailed(format!("plant: {e}"))),
+        Decision::Brake => {
+            hw.safe_stop();
+            Ok(())
+        }
+    }
+}
+
+/// The lockstep loop: every controller cycle's telemetry frame goes to `sink` (in order).
+pub fn run_lockstep(
+    scenario: &Scenario,
+    file: &str,
+    mut sink: impl FnMut(&TelemetryFrame) -> std::io::Result<()>,
+) -> Result<ControllerReport, LockstepError> {
+    let mut cycle: ControllerCycle =
+        controller::runtime::check_scenario(scenario, file).map_err(ToolError::from)?;
+    let period_ns = scenario.timing.period_ns();
+    let duration_s = controller::runtime::run_duration_s(scenario, &cycle);
+    let total_cycles = (duration_s * 1e9 / period_ns as f64).round() as u64;
+    let phase_ns = (scenario.timing.controller_phase * period_ns as f64) as u64;
+    let sensor_trigger = scenario.timing.trigger == TriggerMode::Sensor;
+
+    let mut hw = EmulatedArm::from_scenario(scenario);
+    let mut guard = CommandGuard::new(scenario.plant.command_timeout_ns(period_ns), 3);
+    let mut plant_events = EventLog::with_capacity(4096);
+    let mut events = EventLog::with_capacity(4096);
+    let mut stats = TrackingStats::default();
+    let timing = ControllerTiming::new(scenario.timing.deadline_budget_ns())
+        .map_err(|e| ToolError::from(controller::ControllerError::from(e)))?;
+
+    let mut pending: Option<CommandFrame> = None;
+    let (mut last_cmd_seq, mut last_cmd_sample_ns, mut last_round_trip_ns) = (0u64, 0u64, 0u64);
+    let mut command_sequence = 0u64;
+    let mut rows = 0u64;
+    hw.safe_stop();
+    let mut end_reason = "completed";
+
+    for k in 0..total_cycles {
+        let tick_ns = T0_NS + k * period_ns;
+        // Plant tick k: sample (the physics advances to tick_ns), publish.
+        let reading = hw
+            .read(tick_ns)
+            .map_err(|e| ToolError::RunFailed(format!("plant: {e}")))?;
+        let mut frame: SensorFrame = sensor_frame(&reading, guard.state(), guard.consecutive_invalid());
+        frame.header.sequence = k + 1;
+        frame.header.sample_time_ns = tick_ns;
+        frame.header.publish_time_ns = tick_ns;
+        frame.header.echo_sequence = last_cmd_seq;
+        frame.header.echo_sample_time_ns = last_cmd_sample_ns;
+        frame.round_trip_ns = last_round_trip_ns;
+        frame.command_frames_lost = guard.frames_lost;
+        let mut last = (last_cmd_seq, last_cmd_sample_ns, last_round_trip_ns);
+        if !sensor_trigger {
+            // Timer trigger: the command of cycle k−1 arrived before this tick.
+            plant_apply(&mut hw, &mut guard, &mut pending, tick_ns, &mut last, &mut plant_events)?;
+        }
+
+        // Controller cycle k, `controller_phase` later, on frame k.
+        let release_ns = tick_ns + if sensor_trigger { 0 } else { phase_ns };
+        cycle.observe_sequence(frame.header.sequence);
+        let t_s = k as f64 * period_ns as f64 * 1e-9;
+        let out = cycle.step(t_s, release_ns, Some(&frame), &mut events);
+        command_sequence += 1;
+        let mut cmd = CommandFrame::zeroed();
+        cmd.header.sequence = command_sequence;
+        cmd.header.sample_time_ns = release_ns;
+        cmd.header.publish_time_ns = release_ns;
+        cmd.header.echo_sequence = out.sensor_sequence;
+        cmd.header.echo_sample_time_ns = out.sensor_sample_ns;
+        cmd.flags = out.flags;
+        cmd.tau = [out.tau[0], out.tau[1]];
+        cmd.mode = out.mode as u32;
+        cmd.motor = out.motor;
+        pending = Some(cmd);
+        if sensor_trigger {
+            // Sensor trigger: the plant waits for this command within tick k.
+            plant_apply(&mut hw, &mut guard, &mut pending, release_ns, &mut last, &mut plant_events)?;
+        }
+        (last_cmd_seq, last_cmd_sample_ns, last_round_trip_ns) = last;
+
+        let mut tf = TelemetryFrame::zeroed();
+        tf.header.sequence = command_sequence;
+        tf.header.sample_time_ns = release_ns;
+        tf.header.echo_sequence = out.sensor_sequence;
+        tf.header.echo_sample_time_ns = out.sensor_sample_ns;
+        tf.header.publish_time_ns = release_ns;
+        tf.cycle = k;
+        tf.release_ns = release_ns;
+        tf.sensor_to_command_ns = release_ns.saturating_sub(out.sensor_sample_ns);
+        tf.round_trip_ns = out.round_trip_ns;
+        tf.t_s = t_s;
+        tf.q = [out.q[0], out.q[1]];
+        tf.dq = [out.dq[0], out.dq[1]];
+        tf.q_ref = [out.q_ref[0], out.q_ref[1]];
+        tf.x = [out.x[0], out.x[1]];
+        tf.x_ref = [out.x_ref[0], out.x_ref[1]];
+        tf.tau = [out.tau[0], out.tau[1]];
+        tf.sensor_sequence = out.sensor_sequence;
+        tf.sensor_status = out.sensor_status;
+        tf.command_flags = out.flags;
+        stats.add([tf.x_ref[0] - tf.x[0], tf.x_ref[1] - tf.x[1]]);
+        sink(&tf).map_err(LockstepError::Io)?;
+        rows += 1;
+        if cycle.fault().is_some() {
+            end_reason = "fault";
+            break;
+        }
+    }
+
+    let wd = cycle.watchdog();
+    let mut plant_side = plant_events.records();
+    let mut all_events = events.records();
+    all_events.append(&mut plant_side);
+    all_events.sort_by_key(|e| e.t_ns);
+    Ok(ControllerReport {
+        source: "simulate".to_string(),
+        pid: std::process::id(),
+        scenario: scenario.name.clone(),
+        law: cycle.law_name().to_string(),
+        velocity_estimator: cycle.estimator_name(),
+        period_us: scenario.timing.period_us,
+        cycles: rows,
+        duration_s,
+        end_reason: end_reason.to_string(),
+        tracking: stats.summary(),
+        timing: timing.summary(0),
+        ipc: IpcSummary {
+            sensor_frames: rows,
+            command_frames: command_sequence,
+            sensor_frames_lost: wd.frames_lost,
+            command_frames_lost: guard.frames_lost,
+            invalid_frames: wd.invalid_frames,
+            held_cycles: wd.held_cycles,
+            telemetry_rows: rows,
+            telemetry_dropped: 0,
+        },
+        rt: RtSummary {
+            obtained: RtReport {
+                policy: "offline".to_string(),
+                priority: 0,
+                cpu: None,
+                memory_locked: false,
+                cpu_dma_latency_held: false,
+                kernel_preempt: armloop_rt::kernel_preempt_model(),
+                degraded: vec!["offline lockstep run on a simulated clock: no real-time set-up, no timing measured".to_string()],
+            },
+            allocations_in_loop: 0,
+            pool_allocations_in_loop: 0,
+            pool_high_water: 0,
+            host: HostFacts::read(),
+        },
+        safety: SafetySummary {
+            events: all_events,
+            events_dropped: events.dropped() + plant_events.dropped(),
+            fault: cycle.fault().map(str::to_string),
+        },
+    })
+}
