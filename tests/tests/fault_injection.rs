@@ -55,6 +55,7 @@ fn plant_killed_controller_records_sensor_stale_within_5_ms_and_run_fails() {
     let after_ms = (stale.0 as f64 - killed_ns as f64) / 1e6;
     assert!(after_ms >= 0.0 && after_ms < 5.0, "sensor_stale {after_ms:.3} ms after the kill");
     assert_eq!(c["end_reason"], "fault");
+    assert_eq!(telemetry_rows(&run_dir), num(&c, "cycles") as u64, "telemetry lost samples");
     // From the fault on, every command was a brake with zero torque.
     let csv = std::fs::read_to_string(run_dir.join("telemetry.csv")).unwrap();
     let mut braking = false;
@@ -218,4 +219,35 @@ fn another_local_user_cannot_publish_commands() {
     assert!(s["safety"]["events"].as_array().unwrap().is_empty(), "{}", s["safety"]["events"]);
     assert_eq!(num(&s, "ipc.frames_lost"), 0.0);
     let _ = std::fs::remove_file(&scenario);
+}
+
+/// Rows of a run folder's telemetry.csv (without the header).
+fn telemetry_rows(run_dir: &std::path::Path) -> u64 {
+    std::fs::read_to_string(run_dir.join("telemetry.csv"))
+        .unwrap()
+        .lines()
+        .skip(1)
+        .count() as u64
+}
+
+#[test]
+fn sigterm_and_sigint_end_both_daemons_with_reports_and_no_lost_sample() {
+    let _s = serial();
+    for (label, sig, to_launcher) in [("sigterm", 15, true), ("sigint_controller", 2, false)] {
+        let (child, run_dir) = start_run(label, "fi-signal", "20");
+        let ctl = wait_for_child(child.id(), "controller", Duration::from_secs(60));
+        std::thread::sleep(Duration::from_millis(1200));
+        kill(if to_launcher { child.id() } else { ctl }, sig);
+        let (code, text) = finish(child);
+        assert_ne!(code, Some(0), "{label}: an interrupted run is not a success:\n{text}");
+        let c = read_json(&run_dir.join("controller-report.json"));
+        let p = read_json(&run_dir.join("plant-report.json"));
+        assert_eq!(c["end_reason"], "terminated", "{label}");
+        assert_eq!(p["driver"]["end_reason"], "terminated", "{label}");
+        let cycles = num(&c, "cycles") as u64;
+        assert!(cycles > 500, "{label}: only {cycles} cycles before the signal");
+        assert_eq!(telemetry_rows(&run_dir), cycles, "{label}: telemetry lost samples");
+        assert_eq!(num(&c, "ipc.telemetry_dropped"), 0.0, "{label}");
+        assert!(run_dir.join("summary.json").is_file(), "{label}: no summary");
+    }
 }

@@ -219,6 +219,11 @@ pub fn run(req: &RunRequest) -> Result<RunOutcome, ToolError> {
         ));
     } else if forwarded {
         failure = Some("interrupted by a signal".to_string());
+    } else if let Some(c) = creport.as_ref().filter(|c| c.end_reason != "completed") {
+        failure = Some(format!(
+            "the controller ended before the run completed ({}) after {} cycles",
+            c.end_reason, c.cycles
+        ));
     }
 
     let summary = creport.map(|c| summary::build(&c, preport.as_ref(), "hil", processes));

@@ -1,0 +1,140 @@
+//! Property tests of the watchdog's decision logic: for any sequence of inputs, no cycle is
+//! allowed to move the arm (`Permission::Run`) while a stop condition holds, and a brake, once
+//! decided, stays.
+
+use arm_model::Vec2;
+use armloop_rt::EventLog;
+use controller::deadline::DeadlinePolicy;
+use controller::limits::Limits;
+use controller::watchdog::{HandleLimits, Permission, Watchdog, WatchdogConfig};
+use ipc_types::{sensor_status, SensorFrame};
+use proptest::prelude::*;
+
+const STALE: u32 = 4;
+const INVALID: u32 = 2;
+
+fn config() -> WatchdogConfig {
+    WatchdogConfig {
+        sensor_stale_cycles: STALE,
+        invalid_frame_limit: INVALID,
+        deadline: DeadlinePolicy {
+            max_consecutive: 3,
+            max_in_window: 6,
+            window_cycles: 50,
+        },
+        limits: Limits {
+            q_min: Some([-2.0, -2.0]),
+            q_max: Some([2.0, 2.0]),
+            dq_max: Some([5.0, 5.0]),
+            tau_max: Some([1.0, 1.0]),
+            tracking_error_max_m: Some(0.05),
+        },
+        handle: Some(HandleLimits {
+            f_u_min: 5.0,
+            f_u_alarm: 50.0,
+        }),
+    }
+}
+
+/// One cycle's worth of inputs.
+#[derive(Debug, Clone)]
+struct Step {
+    /// 0: no frame; 1: next sequence; 2: repeat the last sequence; 3: jump ahead.
+    frame_kind: u8,
+    nan: bool,
+    plant_braked: bool,
+    deadman_closed: bool,
+    force: f64,
+    skipped: u64,
+    late: bool,
+    q: f64,
+    tau: f64,
+}
+
+fn step() -> impl Strategy<Value = Step> {
+    (
+        prop_oneof![1 => Just(0u8), 6 => Just(1u8), 1 => Just(2u8), 1 => Just(3u8)],
+        prop::bool::weighted(0.03),
+        prop::bool::weighted(0.02),
+        prop::bool::weighted(0.9),
+        0.0f64..70.0,
+        prop_oneof![20 => Just(0u64), 1 => 1u64..8],
+        prop::bool::weighted(0.05),
+        -2.2f64..2.2,
+        -1.1f64..1.1,
+    )
+        .prop_map(|(frame_kind, nan, plant_braked, deadman_closed, force, skipped, late, q, tau)| Step {
+            frame_kind,
+            nan,
+            plant_braked,
+            deadman_closed,
+            force,
+            skipped,
+            late,
+            q,
+            tau,
+        })
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 400, .. ProptestConfig::default() })]
+
+    #[test]
+    fn never_run_while_a_stop_condition_holds(steps in prop::collection::vec(step(), 1..300)) {
+        let mut w = Watchdog::new(&config());
+        let mut events = EventLog::with_capacity(1024);
+        let mut seq = 0u64;
+        let mut last_used: Option<SensorFrame> = None;
+        let mut without_new = 0u32;
+        let mut braked_once = false;
+        for (k, s) in steps.iter().enumerate() {
+            let now = k as u64 * 1_000_000;
+            w.on_deadline(s.skipped, s.late, now, &mut events);
+            let frame = match s.frame_kind {
+                0 => None,
+                kind => {
+                    seq += match kind { 1 => 1, 2 => 0, _ => 5 };
+                    let mut f = SensorFrame::zeroed();
+                    f.header.sequence = seq.max(1);
+                    f.q = [s.q, -s.q];
+                    f.handle_force = [s.force, 0.0];
+                    if s.deadman_closed { f.status |= sensor_status::DEADMAN_CLOSED; }
+                    if s.plant_braked { f.status |= sensor_status::BRAKED | sensor_status::COMMAND_STALE; }
+                    if s.nan { f.q[0] = f64::NAN; }
+                    Some(f)
+                }
+            };
+            let (verdict, before) = w.before_law(frame.as_ref(), last_used.as_ref(), now, &mut events);
+            if verdict == controller::safety::SensorVerdict::Fresh {
+                last_used = frame;
+                without_new = 0;
+            } else {
+                without_new += 1;
+            }
+            let tau = Vec2::new(s.tau, 0.0);
+            let perm = w.after_law(before, Vec2::new(s.q, -s.q), Vec2::zeros(), tau, 0.0, now, &mut events);
+
+            // Latching: once braked, always braked.
+            if braked_once { prop_assert_eq!(perm, Permission::Brake); }
+            // Stale: this many cycles without a new frame is a stop condition.
+            if without_new >= STALE { prop_assert_eq!(perm, Permission::Brake); }
+            // A plant-side latched brake reported in a fresh frame.
+            if verdict == controller::safety::SensorVerdict::Fresh && s.plant_braked {
+                prop_assert_eq!(perm, Permission::Brake);
+            }
+            // Limits: |tau| above 1 N m or q outside [-2, 2] while moving is a stop condition.
+            if perm != Permission::Brake && last_used.is_some() {
+                prop_assert!(s.tau.abs() <= 1.0 && s.q.abs() <= 2.0, "ran past a limit: {:?}", s);
+            }
+            // The handle: no motion without the user, or past the alarm force.
+            if perm == Permission::Run {
+                let f = last_used.expect("Run needs a frame");
+                prop_assert!(f.has(sensor_status::DEADMAN_CLOSED), "ran with the dead-man switch open");
+                let force = f.handle_force[0].abs();
+                prop_assert!((5.0..=50.0).contains(&force), "ran with |F_u| = {}", force);
+                prop_assert!(f.q.iter().all(|v| v.is_finite()), "ran on an invalid frame");
+            }
+            if perm == Permission::Brake { braked_once = true; }
+        }
+    }
+}
