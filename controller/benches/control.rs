@@ -25,7 +25,10 @@ fn all_scenarios() -> Vec<Scenario> {
         .map(|rd| rd.filter_map(|e| e.ok().map(|e| e.path())).collect())
         .unwrap_or_default();
     files.sort();
-    for p in files.iter().filter(|p| p.extension().is_some_and(|e| e == "toml")) {
+    for p in files
+        .iter()
+        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+    {
         if let Ok(s) = Scenario::load(p) {
             out.push(s);
         }
@@ -57,7 +60,9 @@ fn law_steps(c: &mut Criterion) {
             dq: Vec2::new(0.1, -0.2),
             reference: trajectory.sample(t),
         };
-        group.bench_function(law.name(), |b| b.iter(|| black_box(law.step(black_box(&input), dt))));
+        group.bench_function(law.name(), |b| {
+            b.iter(|| black_box(law.step(black_box(&input), dt)))
+        });
     }
     group.finish();
 }

@@ -3,7 +3,11 @@
 
 use crate::actuator::Actuator;
 use crate::laws::{Law, LawError, LawInput};
+use crate::deadline::DeadlinePolicy;
+use crate::limits::Limits;
 use crate::safety::{SensorVerdict, SensorWatchdog};
+use crate::trajectory::Reference;
+use crate::watchdog::{HandleLimits, Permission, Watchdog, WatchdogConfig};
 use crate::trajectory::Trajectory;
 use crate::velocity::VelocityEstimator;
 use arm_model::{Arm, Vec2};
@@ -18,8 +22,11 @@ pub struct CycleOutput {
     pub tau: Vec2,
     /// How the command frame's actuation reads (joint torques or motor currents).
     pub mode: CommandMode,
-    /// Motor values for [`CommandMode::MotorCurrent`] (A), else zero.
+    /// Motor values for [`CommandMode::MotorCurrent`] (A) or [`CommandMode::MotorTorque`]
+    /// (N m), else zero.
     pub motor: [f64; 4],
+    /// The direction the user should push the handle (unit vector; zero: none), for 000.
+    pub pointer: [f64; 2],
     /// [`command_flags`] to send.
     pub flags: u32,
     /// Measured joint angles used (rad).
@@ -52,8 +59,12 @@ pub struct ControllerCycle {
     trajectory: Trajectory,
     actuator: Actuator,
     estimator: VelocityEstimator,
-    watchdog: SensorWatchdog,
+    watchdog: Watchdog,
     period_s: f64,
+    /// Reference time: advances only while the watchdog lets the arm move, so a hold
+    /// (dead-man's handle) freezes the reference where it is.
+    ref_time_s: f64,
+    last_t_s: Option<f64>,
     last: Option<SensorFrame>,
     last_used_sequence: u64,
     law_fault: bool,
@@ -65,14 +76,16 @@ impl ControllerCycle {
     /// reports that before anything starts).
     pub fn from_scenario(s: &Scenario) -> Option<Self> {
         let arm = Arm::new(&s.arm);
-        let law = Law::from_config(&s.controller, &arm)?;
+        let law = Law::from_scenario(s, &arm)?;
         Some(Self {
             law,
             trajectory: Trajectory::from_config(&s.trajectory),
             actuator: Actuator::new(&s.controller.actuator),
             estimator: VelocityEstimator::new(&s.controller.velocity),
-            watchdog: SensorWatchdog::new(s.safety.sensor_stale_cycles, s.safety.invalid_frame_limit),
+            watchdog: Watchdog::new(&watchdog_config(&s.safety)),
             period_s: s.timing.period_ns() as f64 * 1e-9,
+            ref_time_s: 0.0,
+            last_t_s: None,
             arm,
             last: None,
             last_used_sequence: 0,
@@ -108,17 +121,28 @@ impl ControllerCycle {
 
     /// Notes every received sensor frame's sequence number (gap counting).
     pub fn observe_sequence(&mut self, sequence: u64) {
-        self.watchdog.observe_sequence(sequence);
+        self.watchdog.sensor_mut().observe_sequence(sequence);
     }
 
     /// The plant process died: latch the fault now (takes effect from this cycle on).
     pub fn peer_died(&mut self, now_ns: u64, events: &mut EventLog) {
-        self.watchdog.peer_died(now_ns, events);
+        self.watchdog.sensor_mut().peer_died(now_ns, events);
+    }
+
+    /// Takes this cycle's deadline outcome (`skipped` releases before it, `missed` its own
+    /// deadline); too many latch `deadline_fault` from the next cycle on.
+    pub fn on_deadline(&mut self, skipped: u64, missed: bool, now_ns: u64, events: &mut EventLog) {
+        self.watchdog.on_deadline(skipped, missed, now_ns, events);
     }
 
     /// The sensor watchdog (counts, fault).
     pub fn watchdog(&self) -> &SensorWatchdog {
-        &self.watchdog
+        self.watchdog.sensor()
+    }
+
+    /// The reference time reached (s): the scenario time minus every held moment.
+    pub fn reference_time_s(&self) -> f64 {
+        self.ref_time_s
     }
 
     /// The latched fault, if any.
@@ -132,7 +156,7 @@ impl ControllerCycle {
 
     /// Runs one cycle at scenario time `t_s` with the newest frame received (if any).
     pub fn step(&mut self, t_s: f64, now_ns: u64, frame: Option<&SensorFrame>, events: &mut EventLog) -> CycleOutput {
-        let verdict = self.watchdog.check(frame, now_ns, events);
+        let (verdict, permission) = self.watchdog.before_law(frame, self.last.as_ref(), now_ns, events);
         let mut fresh = false;
         if verdict == SensorVerdict::Fresh {
             if let Some(f) = frame {
@@ -151,14 +175,67 @@ impl ControllerCycle {
                 fresh = true;
             }
         }
-        let reference = self.trajectory.sample(t_s);
+        // The reference advances only while the arm may move; on hold it rests where it is.
+        let dt = self.last_t_s.map(|last| (t_s - last).max(0.0)).unwrap_or(0.0);
+        self.last_t_s = Some(t_s);
+        if permission == Permission::Run {
+            self.ref_time_s += dt;
+        }
+        let mut reference = self.trajectory.sample(self.ref_time_s);
+        if permission == Permission::Hold {
+            reference = at_rest(reference);
+        }
         let x_ref = reference.tip(&self.arm);
         let Some(used) = self.last else {
             return self.braking(Vec2::zeros(), x_ref, None, fresh);
         };
         let q = Vec2::new(used.q[0], used.q[1]);
-        if verdict == SensorVerdict::Fault || self.law_fault {
+        if verdict == SensorVerdict::Fault || permission == Permission::Brake || self.law_fault {
             return self.braking(q, x_ref, Some(&used), fresh);
+        }
+        if let Law::ReedmanGuided(g) = &mut self.law {
+            // 000: the law reads the whole frame (gauges, currents, handle) and commands the
+            // worm motors; it holds by itself when the handle or eq. (1) says so.
+            let dq = self.estimator.estimate();
+            return match crate::laws::reedman::step_on_frame(g, &used, dq, self.period_s, now_ns, events) {
+                Ok(o) => {
+                    let x = self.arm.forward(q);
+                    // The scenario's limits (angles, rates, tracking error); the joint-torque
+                    // limit sees zero, the worm motors are limited by the law itself.
+                    let error = (o.x_ref - x).norm();
+                    if self.watchdog.after_law(permission, q, dq, Vec2::zeros(), error, now_ns, events) == Permission::Brake {
+                        return self.braking(q, o.x_ref, Some(&used), fresh);
+                    }
+                    CycleOutput {
+                        tau: Vec2::zeros(),
+                        mode: CommandMode::MotorTorque,
+                        motor: o.motor,
+                        pointer: [o.pointer[0], o.pointer[1]],
+                        flags: command_flags::ENABLE,
+                        q,
+                        dq,
+                        q_ref: o.q_ref,
+                        x,
+                        x_ref: o.x_ref,
+                        sensor_sequence: used.header.sequence,
+                        sensor_status: used.status,
+                        sensor_sample_ns: used.header.sample_time_ns,
+                        round_trip_ns: used.round_trip_ns,
+                        fresh,
+                    }
+                }
+                Err(_) => {
+                    self.law_fault = true;
+                    events.push(Event {
+                        t_ns: now_ns,
+                        source: "controller",
+                        kind: "limit_exceeded",
+                        reason: "the guided path left the workspace (IK failed); braking",
+                        value: t_s,
+                    });
+                    self.braking(q, x_ref, Some(&used), fresh)
+                }
+            };
         }
         let input = LawInput {
             t_s,
@@ -168,16 +245,22 @@ impl ControllerCycle {
         };
         match self.law.step(&input, self.period_s) {
             Ok(out) => {
+                let x = self.arm.forward(q);
+                let error = (x_ref - x).norm();
+                if self.watchdog.after_law(permission, q, input.dq, out.tau, error, now_ns, events) == Permission::Brake {
+                    return self.braking(q, x_ref, Some(&used), fresh);
+                }
                 let act = self.actuator.command(out.tau);
                 CycleOutput {
                     tau: out.tau,
                     mode: act.mode,
                     motor: act.motor,
+                    pointer: [0.0; 2],
                     flags: command_flags::ENABLE,
                     q,
                     dq: input.dq,
                     q_ref: out.q_ref,
-                    x: self.arm.forward(q),
+                    x,
                     x_ref,
                     sensor_sequence: used.header.sequence,
                     sensor_status: used.status,
@@ -215,6 +298,7 @@ impl ControllerCycle {
             tau: Vec2::zeros(),
             mode: act.mode,
             motor: act.motor,
+            pointer: [0.0; 2],
             flags: command_flags::BRAKE,
             q,
             dq: self.estimator.estimate(),
@@ -227,5 +311,45 @@ impl ControllerCycle {
             round_trip_ns: used.map(|f| f.round_trip_ns).unwrap_or(0),
             fresh,
         }
+    }
+}
+
+/// The same reference point with zero velocity and acceleration (a hold).
+fn at_rest(r: Reference) -> Reference {
+    match r {
+        Reference::Cartesian(mut c) => {
+            c.v = Vec2::zeros();
+            c.a = Vec2::zeros();
+            Reference::Cartesian(c)
+        }
+        Reference::Joint(mut j) => {
+            j.dq = Vec2::zeros();
+            j.ddq = Vec2::zeros();
+            Reference::Joint(j)
+        }
+    }
+}
+
+/// The watchdog a scenario's `[safety]` table describes.
+pub fn watchdog_config(s: &scenarios::SafetyConfig) -> WatchdogConfig {
+    WatchdogConfig {
+        sensor_stale_cycles: s.sensor_stale_cycles,
+        invalid_frame_limit: s.invalid_frame_limit,
+        deadline: DeadlinePolicy {
+            max_consecutive: s.deadline.max_consecutive,
+            max_in_window: s.deadline.max_in_window,
+            window_cycles: s.deadline.window_cycles,
+        },
+        limits: Limits {
+            q_min: s.limits.q_min,
+            q_max: s.limits.q_max,
+            dq_max: s.limits.dq_max,
+            tau_max: s.limits.tau_max,
+            tracking_error_max_m: s.limits.tracking_error_max_m,
+        },
+        handle: s.handle.map(|h| HandleLimits {
+            f_u_min: h.f_u_min,
+            f_u_alarm: h.f_u_alarm,
+        }),
     }
 }

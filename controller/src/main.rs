@@ -2,7 +2,7 @@
 
 use clap::Parser;
 use controller::alloc_guard::CountingAllocator;
-use controller::runtime::run_controller;
+use controller::runtime::{run_controller_with, FaultInjection};
 use controller::ControllerError;
 use scenarios::Scenario;
 use std::path::PathBuf;
@@ -20,6 +20,9 @@ struct Cli {
     /// Run folder for telemetry.csv and controller-report.json.
     #[arg(long)]
     out: Option<PathBuf>,
+    /// Fault injection: from this cycle on, send commands with a NaN torque.
+    #[arg(long, hide = true)]
+    inject_nan_command_after: Option<u64>,
 }
 
 fn run(cli: Cli) -> Result<bool, ControllerError> {
@@ -31,7 +34,10 @@ fn run(cli: Cli) -> Result<bool, ControllerError> {
         ),
     };
     let stop = armloop_rt::install_termination_flag()?;
-    let report = run_controller(&scenario, &file, cli.out.as_deref(), &stop)?;
+    let inject = FaultInjection {
+        nan_command_after_cycles: cli.inject_nan_command_after,
+    };
+    let report = run_controller_with(&scenario, &file, cli.out.as_deref(), &stop, &inject)?;
     if let Some(dir) = &cli.out {
         let path = dir.join("controller-report.json");
         let text = serde_json::to_string_pretty(&report).map_err(|e| ControllerError::Output {

@@ -89,6 +89,24 @@ pub fn run_controller(
     out: Option<&Path>,
     stop: &TerminationFlag,
 ) -> Result<ControllerReport, ControllerError> {
+    run_controller_with(scenario, file, out, stop, &FaultInjection::default())
+}
+
+/// Faults the controller injects on purpose, for fault-injection tests of the plant side.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct FaultInjection {
+    /// From this cycle on, every command carries a NaN torque (the plant must reject them).
+    pub nan_command_after_cycles: Option<u64>,
+}
+
+/// [`run_controller`] with deliberate faults.
+pub fn run_controller_with(
+    scenario: &Scenario,
+    file: &str,
+    out: Option<&Path>,
+    stop: &TerminationFlag,
+    inject: &FaultInjection,
+) -> Result<ControllerReport, ControllerError> {
     let mut cycle = check_scenario(scenario, file)?;
     let period_ns = scenario.timing.period_ns();
     let duration_s = run_duration_s(scenario, &cycle);
@@ -220,8 +238,12 @@ pub fn run_controller(
             cmd.header.echo_sample_time_ns = out.sensor_sample_ns;
             cmd.flags = out.flags;
             cmd.tau = [out.tau[0], out.tau[1]];
+            if inject.nan_command_after_cycles.is_some_and(|n| cycles >= n) {
+                cmd.tau[0] = f64::NAN;
+            }
             cmd.mode = out.mode as u32;
             cmd.motor = out.motor;
+            cmd.pointer = out.pointer;
             cmd.header.publish_time_ns = clock.now_ns();
             let _ = commands.send_copy(cmd);
             if let Some(t) = sensor_trigger.as_ref() {
@@ -230,7 +252,8 @@ pub fn run_controller(
             let published_ns = clock.now_ns();
             // 4. Record.
             cycles += 1;
-            timing.record_cycle(&release, published_ns);
+            let missed = timing.record_cycle(&release, published_ns);
+            cycle.on_deadline(release.skipped, missed, published_ns, &mut events);
             if out.fresh {
                 sensor_frames += 1;
                 timing.record_sensor(out.sensor_sample_ns, read_ns, published_ns, out.round_trip_ns);

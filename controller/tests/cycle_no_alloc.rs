@@ -40,6 +40,11 @@ fn allocations() -> u64 {
 /// Runs `cycles` cycles of `s` on a plant that follows the reference loosely, with a stale
 /// stretch (no new frame for 5 cycles) in the middle, and returns the allocations counted.
 fn allocations_in(s: &Scenario, cycles: u64) -> u64 {
+    // This plant drifts away from the reference on purpose; the scenario's tracking-error
+    // limit would brake it, and this test is about a law that runs.
+    let mut s = s.clone();
+    s.safety.limits = Default::default();
+    let s = &s;
     let mut cycle = ControllerCycle::from_scenario(s).expect("the scenario builds");
     let mut events = EventLog::with_capacity(4096);
     let period_ns = s.timing.period_ns();
@@ -49,7 +54,12 @@ fn allocations_in(s: &Scenario, cycles: u64) -> u64 {
     for k in 1..=10u64 {
         frame.header.sequence = k;
         frame.header.sample_time_ns = k * period_ns;
-        cycle.step(k as f64 * 1e-3, k * period_ns + 1_000, Some(&frame), &mut events);
+        cycle.step(
+            k as f64 * 1e-3,
+            k * period_ns + 1_000,
+            Some(&frame),
+            &mut events,
+        );
     }
     let before = allocations();
     let mut seq = 10u64;
@@ -69,14 +79,22 @@ fn allocations_in(s: &Scenario, cycles: u64) -> u64 {
     }
     let allocated = allocations() - before;
     // The law really ran (not a braking shortcut) on almost every cycle.
-    assert!(enabled * 10 >= cycles * 9, "{}: only {enabled} of {cycles} cycles ran the law", s.name);
+    assert!(
+        enabled * 10 >= cycles * 9,
+        "{}: only {enabled} of {cycles} cycles ran the law",
+        s.name
+    );
     allocated
 }
 
 #[test]
 fn a_whole_cycle_of_the_default_scenario_allocates_nothing() {
     let s = Scenario::builtin(scenarios::DEFAULT_SCENARIO).unwrap();
-    assert_eq!(allocations_in(&s, 10_000), 0, "ControllerCycle::step allocated");
+    assert_eq!(
+        allocations_in(&s, 10_000),
+        0,
+        "ControllerCycle::step allocated"
+    );
 }
 
 #[test]
@@ -86,7 +104,11 @@ fn every_shipped_scenario_cycle_allocates_nothing() {
         if ControllerCycle::from_scenario(&s).is_none() {
             continue;
         }
-        assert_eq!(allocations_in(&s, 2_000), 0, "scenario {name}: ControllerCycle::step allocated");
+        assert_eq!(
+            allocations_in(&s, 2_000),
+            0,
+            "scenario {name}: ControllerCycle::step allocated"
+        );
     }
 }
 

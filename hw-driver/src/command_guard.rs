@@ -142,6 +142,7 @@ impl CommandGuard {
             mode,
             tau: frame.tau,
             motor: frame.motor,
+            pointer: frame.pointer,
         };
         let wants_motion = frame.has(command_flags::ENABLE) && !frame.has(command_flags::BRAKE);
         self.state = match (self.state, wants_motion) {

@@ -179,6 +179,11 @@ pub fn run_driver_with<H: Hardware>(
         ticks += 1;
         tick_latency.record_ns(release.wakeup_latency_ns());
 
+        if let Some(wait) = command_wait.as_ref() {
+            // Forget wake-ups of commands already taken, so the wait below waits for this one.
+            wait.drain();
+        }
+
         // 1. Sample and publish.
         let sample_ns = clock.now_ns();
         let reading = match hw.read(release.release_ns) {
@@ -198,10 +203,6 @@ pub fn run_driver_with<H: Hardware>(
         frame.round_trip_ns = last_round_trip_ns;
         frame.command_frames_lost = guard.frames_lost;
         frame.header.publish_time_ns = clock.now_ns();
-        if let Some(wait) = command_wait.as_ref() {
-            // Forget wake-ups of commands already taken, so the wait below waits for this one.
-            wait.drain();
-        }
         if publisher.send_copy(frame).is_ok() {
             sensor_frames += 1;
         }

@@ -31,6 +31,9 @@ pub struct Actuation {
     pub tau: [f64; 2],
     /// Motor torques (N m) in [`CommandMode::MotorTorque`].
     pub motor: [f64; 4],
+    /// The command's pointer: the unit vector (x, y) in which the user should push the handle
+    /// now (zero: none), for a handle's direction indicator or the virtual operator (000).
+    pub pointer: [f64; 2],
 }
 
 /// A plant the driver loop can serve: the emulator, or a real arm's I/O.

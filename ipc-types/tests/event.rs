@@ -19,6 +19,12 @@ fn a_notification_wakes_the_listener_and_draining_forgets_it() {
 
 #[test]
 fn event_services_are_named_per_arm() {
-    assert_eq!(event_service_name("arm0", EventKind::SensorEvent), "hil/arm0/sensor_event");
-    assert_eq!(event_service_name("arm0", EventKind::CommandEvent), "hil/arm0/command_event");
+    assert_eq!(
+        event_service_name("arm0", EventKind::SensorEvent),
+        "hil/arm0/sensor_event"
+    );
+    assert_eq!(
+        event_service_name("arm0", EventKind::CommandEvent),
+        "hil/arm0/command_event"
+    );
 }

@@ -23,7 +23,10 @@ fn all_scenarios() -> Vec<Scenario> {
         .map(|rd| rd.filter_map(|e| e.ok().map(|e| e.path())).collect())
         .unwrap_or_default();
     files.sort();
-    for p in files.iter().filter(|p| p.extension().is_some_and(|e| e == "toml")) {
+    for p in files
+        .iter()
+        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+    {
         if let Ok(s) = Scenario::load(p) {
             out.push(s);
         }
@@ -48,6 +51,7 @@ fn plant_periods(c: &mut Criterion) {
             mode: CommandMode::JointTorque,
             tau: [0.01, -0.005],
             motor: [0.0; 4],
+            pointer: [0.0; 2],
         };
         let _ = hw.write(&actuation, now);
         group.bench_function(model.as_str(), |b| {

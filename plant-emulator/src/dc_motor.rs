@@ -58,7 +58,9 @@ impl DcMotor {
             // back-EMF subtracts (armature inductance neglected: L/R << 1 ms, ASSUMPTION).
             DriveKind::Voltage => ((r * i_dac).clamp(-self.supply, self.supply) - back_emf) / r,
             // Current loop: i = i_ref as long as the supply can push it against the back-EMF.
-            DriveKind::Current => i_dac.clamp((-self.supply - back_emf) / r, (self.supply - back_emf) / r),
+            DriveKind::Current => {
+                i_dac.clamp((-self.supply - back_emf) / r, (self.supply - back_emf) / r)
+            }
         };
         i.clamp(-self.current_limit, self.current_limit)
     }
@@ -103,7 +105,10 @@ mod tests {
         assert!(m.current(1.0, 2.0) < 1.0);
         // No-load top speed V / (K_e N) = 12.54 rad/s = 119.8 rpm (002 Sec. 2: 120 rpm).
         let top = 12.0 / (0.01595 * 60.0);
-        assert!(m.current(3.0, top).abs() < 1e-9, "full duty (R i = 12 V) at top speed: no current");
+        assert!(
+            m.current(3.0, top).abs() < 1e-9,
+            "full duty (R i = 12 V) at top speed: no current"
+        );
         assert!((top * 60.0 / core::f64::consts::TAU - 119.8).abs() < 0.1);
     }
 

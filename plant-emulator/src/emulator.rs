@@ -4,6 +4,7 @@
 
 use crate::dc_motor::DcMotor;
 use crate::disturbance::Disturbance;
+use crate::dual_worm::DualWormEmulator;
 use crate::encoder::Encoder;
 use crate::friction::JointFriction;
 use crate::loads::Loads;
@@ -26,6 +27,8 @@ pub struct EmulatedArm {
     last_sample_ns: Option<u64>,
     /// Periods integrated so far.
     pub periods: u64,
+    /// 000's dual-worm (or single-worm) rig, which then serves every Hardware call.
+    worm: Option<Box<DualWormEmulator>>,
 }
 
 impl EmulatedArm {
@@ -35,6 +38,7 @@ impl EmulatedArm {
         let motors = match s.plant.model {
             PlantModel::RigidArm => None,
             PlantModel::MicroboxRig => p.motors.as_ref().map(|m| [DcMotor::from_config(m); 2]),
+            PlantModel::DualWormArm | PlantModel::SingleWormArm => None,
         };
         let loads = Loads::new(
             p.friction.as_ref().map(JointFriction::from_config),
@@ -47,11 +51,20 @@ impl EmulatedArm {
             model: p.model,
             encoder: Encoder::new(p.encoder_counts_per_rev),
             velocity_sensor: p.velocity_sensor,
-            noise: p.noise.as_ref().map(|n| (n.clone(), NoiseSource::new(n.seed))),
+            noise: p
+                .noise
+                .as_ref()
+                .map(|n| (n.clone(), NoiseSource::new(n.seed))),
             period_ns: s.timing.period_ns(),
             last_sample_ns: None,
             periods: 0,
+            worm: DualWormEmulator::from_scenario(s).map(Box::new),
         }
+    }
+
+    /// 000's rig, when the scenario's plant is worm-driven (true state and truth counters).
+    pub fn dual_worm(&self) -> Option<&DualWormEmulator> {
+        self.worm.as_deref()
     }
 
     /// The plant (true state, for reports and offline runs).
@@ -70,7 +83,8 @@ impl EmulatedArm {
         for _ in 0..periods {
             if let Some((cfg, rng)) = self.noise.as_mut() {
                 if cfg.current_std_a > 0.0 {
-                    let ripple = Vec2::new(rng.normal(cfg.current_std_a), rng.normal(cfg.current_std_a));
+                    let ripple =
+                        Vec2::new(rng.normal(cfg.current_std_a), rng.normal(cfg.current_std_a));
                     self.plant.loads_mut().set_current_noise(ripple);
                 }
             }
@@ -120,11 +134,17 @@ impl EmulatedArm {
 
 impl Hardware for EmulatedArm {
     fn read(&mut self, now_ns: u64) -> Result<SensorReading, HwError> {
+        if let Some(w) = self.worm.as_mut() {
+            return w.read(now_ns);
+        }
         self.advance_to(now_ns);
         Ok(self.sample_noisy())
     }
 
-    fn write(&mut self, actuation: &Actuation, _now_ns: u64) -> Result<(), HwError> {
+    fn write(&mut self, actuation: &Actuation, now_ns: u64) -> Result<(), HwError> {
+        if let Some(w) = self.worm.as_mut() {
+            return w.write(actuation, now_ns);
+        }
         match (self.model, actuation.mode) {
             (PlantModel::RigidArm, CommandMode::JointTorque) => {
                 self.plant
@@ -142,10 +162,16 @@ impl Hardware for EmulatedArm {
             (PlantModel::MicroboxRig, _) => Err(HwError::UnsupportedMode(
                 "the Micro-Box rig takes motor currents (mode MotorCurrent) only",
             )),
+            (PlantModel::DualWormArm | PlantModel::SingleWormArm, _) => Err(HwError::UnsupportedMode(
+                "the worm-driven rig needs [plant.dual_worm], [plant.operator] and a guided_circle trajectory",
+            )),
         }
     }
 
     fn safe_stop(&mut self) {
+        if let Some(w) = self.worm.as_mut() {
+            w.safe_stop();
+        }
         self.plant.brake();
     }
 }

@@ -56,7 +56,10 @@ mod tests {
             coulomb_smoothing_rad_s: 1e-2,
         });
         let t = f.torque(Vec2::new(1.0, -1.0));
-        assert!((t[0] - 0.03).abs() < 1e-9 && (t[1] + 0.03).abs() < 1e-9, "{t:?}");
+        assert!(
+            (t[0] - 0.03).abs() < 1e-9 && (t[1] + 0.03).abs() < 1e-9,
+            "{t:?}"
+        );
         assert_eq!(f.torque(Vec2::zeros()), Vec2::zeros());
     }
 }

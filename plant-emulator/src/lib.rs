@@ -8,6 +8,7 @@ pub mod dual_worm;
 pub mod emulator;
 pub mod encoder;
 pub mod error;
+pub mod fault_injection;
 pub mod friction;
 pub mod loads;
 pub mod noise;

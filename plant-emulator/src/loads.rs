@@ -27,7 +27,11 @@ pub struct Loads {
 
 impl Loads {
     /// No loads: the plain rigid arm.
-    pub fn new(friction: Option<JointFriction>, disturbance: Option<Disturbance>, motors: Option<[DcMotor; 2]>) -> Self {
+    pub fn new(
+        friction: Option<JointFriction>,
+        disturbance: Option<Disturbance>,
+        motors: Option<[DcMotor; 2]>,
+    ) -> Self {
         Self {
             friction,
             disturbance,
@@ -88,7 +92,10 @@ impl Loads {
                     m[0].current(self.i_dac[0] + self.i_noise[0], dq[0]),
                     m[1].current(self.i_dac[1] + self.i_noise[1], dq[1]),
                 );
-                (Vec2::new(m[0].joint_torque(i[0]), m[1].joint_torque(i[1])), i)
+                (
+                    Vec2::new(m[0].joint_torque(i[0]), m[1].joint_torque(i[1])),
+                    i,
+                )
             }
         }
     }
@@ -116,7 +123,14 @@ impl Loads {
 
     /// Advances `s` by `dt` in `n_sub` RK4 sub-steps under the held command `tau_cmd` (joint
     /// torques; ignored when the plant has motors, which use their current references).
-    pub fn integrate(&mut self, arm: &Arm, s: ArmState, tau_cmd: Vec2, dt: f64, n_sub: u32) -> ArmState {
+    pub fn integrate(
+        &mut self,
+        arm: &Arm,
+        s: ArmState,
+        tau_cmd: Vec2,
+        dt: f64,
+        n_sub: u32,
+    ) -> ArmState {
         let n = n_sub.max(1);
         let h = dt / f64::from(n);
         let mut st = s;
@@ -147,13 +161,18 @@ mod tests {
     use scenarios::FrictionConfig;
 
     fn suresh() -> Arm {
-        Arm::new(&ArmParams::from_toml_str(scenarios::builtin_arm("suresh").unwrap(), "suresh").unwrap())
+        Arm::new(
+            &ArmParams::from_toml_str(scenarios::builtin_arm("suresh").unwrap(), "suresh").unwrap(),
+        )
     }
 
     #[test]
     fn without_loads_it_matches_the_arm_models_integrator() {
         let arm = suresh();
-        let s = ArmState { q: Vec2::new(-1.0, 0.4), dq: Vec2::new(0.2, -0.1) };
+        let s = ArmState {
+            q: Vec2::new(-1.0, 0.4),
+            dq: Vec2::new(0.2, -0.1),
+        };
         let tau = Vec2::new(3.0, 0.2);
         let mut plain = Loads::default();
         let a = plain.integrate(&arm, s, tau, 1e-3, 10);
@@ -164,10 +183,17 @@ mod tests {
     #[test]
     fn coulomb_friction_takes_energy_out_of_a_free_swing() {
         let arm = suresh();
-        let s0 = ArmState { q: Vec2::new(-1.0, 0.4), dq: Vec2::zeros() };
+        let s0 = ArmState {
+            q: Vec2::new(-1.0, 0.4),
+            dq: Vec2::zeros(),
+        };
         let mut free = Loads::default();
         let mut rub = Loads::new(
-            Some(JointFriction::from_config(&FrictionConfig { viscous: [0.0, 0.0], coulomb: [0.3, 0.1], coulomb_smoothing_rad_s: 1e-2 })),
+            Some(JointFriction::from_config(&FrictionConfig {
+                viscous: [0.0, 0.0],
+                coulomb: [0.3, 0.1],
+                coulomb_smoothing_rad_s: 1e-2,
+            })),
             None,
             None,
         );

@@ -29,6 +29,9 @@ enum Command {
         /// Stop after this many ticks.
         #[arg(long)]
         max_ticks: Option<u64>,
+        /// Fault injection: after this many ticks the encoders report NaN.
+        #[arg(long, hide = true)]
+        inject_nan_sensor_after: Option<u64>,
     },
     /// Integrate a torque profile offline and write the trajectory (no quantization).
     Replay {
@@ -47,7 +50,12 @@ enum Command {
     },
 }
 
-fn run(scenario: Option<PathBuf>, out: Option<PathBuf>, max_ticks: Option<u64>) -> Result<(), PlantError> {
+fn run(
+    scenario: Option<PathBuf>,
+    out: Option<PathBuf>,
+    max_ticks: Option<u64>,
+    inject_nan_sensor_after: Option<u64>,
+) -> Result<(), PlantError> {
     let scenario = match scenario {
         Some(p) => Scenario::load(&p)?,
         None => Scenario::builtin(scenarios::DEFAULT_SCENARIO)?,
@@ -69,7 +77,12 @@ fn run(scenario: Option<PathBuf>, out: Option<PathBuf>, max_ticks: Option<u64>) 
         command_wait_ns: 0,
         hlog_dir: out.clone(),
     };
-    let report = run_driver_with(&mut hw, &cfg, &stop, &opts)?;
+    let report = run_driver_with(
+        &mut plant_emulator::fault_injection::FaultInjector::new(&mut hw, inject_nan_sensor_after),
+        &cfg,
+        &stop,
+        &opts,
+    )?;
     let state = hw.plant().state();
     let full = PlantReport {
         source: "plant".to_string(),
@@ -107,7 +120,8 @@ fn main() -> ExitCode {
             scenario,
             out,
             max_ticks,
-        } => run(scenario, out, max_ticks),
+            inject_nan_sensor_after,
+        } => run(scenario, out, max_ticks, inject_nan_sensor_after),
         Command::Replay {
             arm,
             torques,

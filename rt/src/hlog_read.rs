@@ -60,7 +60,8 @@ pub fn read_hlog(path: &Path) -> Result<HlogData, RtError> {
             LogEntry::BaseTime(t) => data.base_time_s = Some(t.as_secs_f64()),
             LogEntry::Interval(iv) => {
                 let b64 = iv.encoded_histogram();
-                let raw = decode_base64(b64).ok_or_else(|| err("bad base64 in an interval".to_string()))?;
+                let raw = decode_base64(b64)
+                    .ok_or_else(|| err("bad base64 in an interval".to_string()))?;
                 let h: Histogram<u64> = deserializer
                     .deserialize(&mut raw.as_slice())
                     .map_err(|e| err(format!("cannot decode an interval histogram: {e:?}")))?;
@@ -133,7 +134,11 @@ mod tests {
         let mut r = IntervalRecorder::new(&["wakeup_latency"], 1_000_000_000).unwrap();
         // 2.5 s of samples at 1 kHz: 1000 + 1000 + 500 values, one 5 ms outlier.
         for k in 0..2_500u64 {
-            let v = if k == 1_234 { 5_000_000 } else { 20_000 + (k % 100) * 100 };
+            let v = if k == 1_234 {
+                5_000_000
+            } else {
+                20_000 + (k % 100) * 100
+            };
             r.record(0, 7_000_000_000 + k * 1_000_000, v).unwrap();
         }
         let dir = std::env::temp_dir().join(format!("armloop-hlog-read-{}", std::process::id()));

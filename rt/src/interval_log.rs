@@ -66,7 +66,8 @@ impl IntervalRecorder {
             .map(|name| {
                 Ok(Figure {
                     name: (*name).to_string(),
-                    current: Histogram::new_with_bounds(1, MAX_TRACKABLE_NS, 3).map_err(hist_err)?,
+                    current: Histogram::new_with_bounds(1, MAX_TRACKABLE_NS, 3)
+                        .map_err(hist_err)?,
                     current_index: 0,
                     intervals: Vec::new(),
                     total: 0,
@@ -140,7 +141,11 @@ impl IntervalRecorder {
     }
 }
 
-fn close(f: &mut Figure, interval_ns: u64, serializer: &mut V2DeflateSerializer) -> Result<(), RtError> {
+fn close(
+    f: &mut Figure,
+    interval_ns: u64,
+    serializer: &mut V2DeflateSerializer,
+) -> Result<(), RtError> {
     if f.current.is_empty() {
         return Ok(());
     }
@@ -157,7 +162,12 @@ fn close(f: &mut Figure, interval_ns: u64, serializer: &mut V2DeflateSerializer)
     Ok(())
 }
 
-fn write_figure(path: &Path, f: &Figure, base_wall: SystemTime, comment: &str) -> Result<(), RtError> {
+fn write_figure(
+    path: &Path,
+    f: &Figure,
+    base_wall: SystemTime,
+    comment: &str,
+) -> Result<(), RtError> {
     let io_err = |e: &dyn std::fmt::Display| RtError::IntervalLog {
         file: path.display().to_string(),
         reason: e.to_string(),
@@ -218,7 +228,11 @@ mod tests {
         let files = r.write_all(&dir, "unit test").unwrap();
         assert_eq!(files.len(), 2);
         let text = std::fs::read_to_string(dir.join("a.hlog")).unwrap();
-        assert_eq!(text.lines().filter(|l| l.starts_with("Tag=a,")).count(), 4, "{text}");
+        assert_eq!(
+            text.lines().filter(|l| l.starts_with("Tag=a,")).count(),
+            4,
+            "{text}"
+        );
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }

@@ -4,7 +4,18 @@
 pub const DEFAULT_SCENARIO: &str = "default";
 
 /// (name, TOML text) of every shipped scenario.
-pub const BUILTIN_SCENARIOS: &[(&str, &str)] = &[("default", include_str!("../default.toml"))];
+pub const BUILTIN_SCENARIOS: &[(&str, &str)] = &[
+    ("default", include_str!("../default.toml")),
+    ("microbox-method1", include_str!("../microbox-method1.toml")),
+    ("microbox-method2", include_str!("../microbox-method2.toml")),
+    ("microbox-method3", include_str!("../microbox-method3.toml")),
+    ("microbox-steps", include_str!("../microbox-steps.toml")),
+    ("microbox-wob-literal-frictionless", include_str!("../microbox-wob-literal-frictionless.toml")),
+    ("suresh-pid", include_str!("../suresh-pid.toml")),
+    ("suresh-pid-nominal", include_str!("../suresh-pid-nominal.toml")),
+    ("suresh-matsuoka", include_str!("../suresh-matsuoka.toml")),
+    ("reedman-pointer", include_str!("../reedman-pointer.toml")),
+];
 
 /// (name, TOML text) of every shipped arm preset (`arm = "builtin:<name>"`).
 pub const BUILTIN_ARMS: &[(&str, &str)] = &[

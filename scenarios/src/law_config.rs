@@ -31,6 +31,10 @@ pub struct Method2Config {
     /// Printed or exact law.
     #[serde(default)]
     pub form: CartesianForm,
+    /// Reflected rotor inertia N^2 J_m (kg m^2) per joint, added to the diagonal of the
+    /// nominal M(q) from which M_x is formed (0: the arm file's links only).
+    #[serde(default)]
+    pub rotor_inertia: [f64; 2],
 }
 
 /// The nominal inertia of the workspace observer (SEEDS-SPEC §3.2, errata 002-7, 002-17).
@@ -62,6 +66,9 @@ pub struct Method3Config {
     /// Scalar M_n or M_x(q).
     #[serde(default)]
     pub observer: WobNominal,
+    /// Reflected rotor inertia N^2 J_m (kg m^2) per joint in the nominal M(q) (see Method 2).
+    #[serde(default)]
+    pub rotor_inertia: [f64; 2],
 }
 
 /// A known disturbance model tau_d = k(t) sign(q'), k_n(t) = A_n sin(omega t + phase) (001 eq. (7)).

@@ -11,6 +11,7 @@ mod error;
 mod law_config;
 mod plant_parts;
 mod reedman_config;
+mod safety_config;
 mod schema;
 mod trajectory_config;
 mod validate;
@@ -18,6 +19,7 @@ mod validate_parts;
 
 pub use builtin::{builtin_arm, builtin_scenario, BUILTIN_ARMS, BUILTIN_SCENARIOS, DEFAULT_SCENARIO};
 pub use error::ScenarioError;
+pub use safety_config::{DeadlineConfig, HandleConfig, LimitsConfig};
 pub use law_config::{
     ActuatorConfig, CartesianForm, CtPdConfig, CtPidConfig, DisturbanceConfig, Method2Config,
     Method3Config, WobNominal,

@@ -167,9 +167,6 @@ pub struct OperatorConfig {
     /// Direction at t = 0 (default: the rule's direction at once).
     #[serde(default)]
     pub initial_direction: Option<[f64; 2]>,
-    /// The dead-man switch is closed from t = 0 (a hand holds the handle).
-    #[serde(default = "default_true")]
-    pub grip_at_start: bool,
 }
 
 /// `[trajectory] kind = "guided_circle"` (000 §1.2 (c)): the predefined path P(s), a circle
@@ -482,5 +479,100 @@ pub fn validate_reedman(c: &ReedmanConfig, file: &str) -> Result<(), ScenarioErr
     validate_worm_table(&c.model, file, &format!("{at}.model"))?;
     gains(file, &format!("{at}.alpha"), &c.alpha)?;
     gains(file, &format!("{at}.beta"), &c.beta)?;
+    Ok(())
+}
+
+/// The cross checks of a paper-000 scenario: the guided-motion law, the dual-worm plant and
+/// the guided circle belong together, and each needs its table.
+pub(crate) fn validate_scenario(s: &crate::schema::Scenario, file: &str) -> Result<(), ScenarioError> {
+    use crate::schema::{LawKind, PlantModel, TrajectoryConfig};
+    let guided_law = s.controller.law == LawKind::ReedmanGuided;
+    let worm_plant = matches!(s.plant.model, PlantModel::DualWormArm | PlantModel::SingleWormArm);
+    let circle = match &s.trajectory {
+        TrajectoryConfig::GuidedCircle(c) => Some(c),
+        _ => None,
+    };
+    if !(guided_law || worm_plant || circle.is_some()) {
+        return Ok(());
+    }
+    let Some(circle) = circle else {
+        return Err(invalid(
+            file,
+            "trajectory.kind",
+            "not guided_circle",
+            "law = \"reedman_guided\" and the worm-driven plants follow a predefined path: use kind = \"guided_circle\"",
+        ));
+    };
+    validate_guided_circle(circle, file)?;
+    let links = &s.arm.link;
+    if let (Some(l1), Some(l2)) = (links.first(), links.get(1)) {
+        validate_guided_circle_reach(circle, l1.length, l2.length, file)?;
+    }
+    if !guided_law {
+        return Err(invalid(
+            file,
+            "controller.law",
+            format!("{:?}", s.controller.law),
+            "the guided circle and the worm-driven plants need law = \"reedman_guided\" (the path advances with the user's force)",
+        ));
+    }
+    let c = s.controller.reedman.as_ref().ok_or_else(|| {
+        invalid(
+            file,
+            "controller.reedman",
+            "missing",
+            "law = \"reedman_guided\" needs a [controller.reedman] table (f_u_min, f_u_max, v_d_max, ..., model, alpha, beta)",
+        )
+    })?;
+    validate_reedman(c, file)?;
+    if !worm_plant {
+        return Err(invalid(
+            file,
+            "plant.model",
+            format!("{:?}", s.plant.model),
+            "law = \"reedman_guided\" commands worm motor torques: use model = \"dual_worm_arm\" or \"single_worm_arm\"",
+        ));
+    }
+    let single = s.plant.model == PlantModel::SingleWormArm;
+    if c.single_worm != single {
+        return Err(invalid(
+            file,
+            "controller.reedman.single_worm",
+            c.single_worm,
+            if single {
+                "must be true on model = \"single_worm_arm\" (one worm per joint)"
+            } else {
+                "must be false on model = \"dual_worm_arm\" (set it true only for the single-worm baseline)"
+            },
+        ));
+    }
+    let p = s.plant.dual_worm.as_ref().ok_or_else(|| {
+        invalid(file, "plant.dual_worm", "missing", "the worm-driven plants need a [plant.dual_worm] table (joint, backlash, contact, compliance, motor, sensors)")
+    })?;
+    validate_dual_worm_plant(p, file)?;
+    let o = s.plant.operator.as_ref().ok_or_else(|| {
+        invalid(file, "plant.operator", "missing", "the worm-driven plants need a [plant.operator] table: the virtual person at the handle")
+    })?;
+    validate_operator(o, file)?;
+    if s.timing.duration_s.is_none() {
+        return Err(invalid(
+            file,
+            "timing.duration_s",
+            "missing",
+            "a guided path has no length in time (the user sets the pace): give the run length in s",
+        ));
+    }
+    // The arm must start on the path (the law starts at the nearest path point).
+    let arm = arm_model::Arm::new(&s.arm);
+    let tip = arm.forward(arm_model::Vec2::new(s.plant.initial_q[0], s.plant.initial_q[1]));
+    let off = (tip - arm_model::Vec2::new(circle.center[0], circle.center[1])).norm() - circle.radius;
+    if off.abs() > 1e-3 {
+        return Err(invalid(
+            file,
+            "plant.initial_q",
+            format!("{:?}", s.plant.initial_q),
+            &format!("puts the tip {:.2} mm off the guided circle; start within 1 mm of it", off.abs() * 1e3),
+        ));
+    }
     Ok(())
 }

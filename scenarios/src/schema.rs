@@ -5,10 +5,13 @@ use crate::law_config::{
     ActuatorConfig, CtPdConfig, CtPidConfig, DisturbanceConfig, Method2Config, Method3Config,
 };
 use crate::plant_parts::{AngleFrame, FrictionConfig, MotorConfig, NoiseConfig};
+use crate::reedman_config::{DualWormPlantConfig, GuidedCircleConfig, OperatorConfig, ReedmanConfig};
 use crate::trajectory_config::{MatsuokaConfig, SureshCircleConfig, XyStepsConfig};
 use arm_model::{ArmParams, Elbow};
 use armloop_rt::RtRequest;
 use serde::{Deserialize, Serialize};
+
+pub use crate::safety_config::SafetyConfig;
 
 /// A resolved, validated scenario. Serializing it gives a self-contained file (the arm inline)
 /// that loads back to the same scenario.
@@ -166,6 +169,9 @@ pub enum LawKind {
     CtPid,
     /// 001: computed-torque "simple PD" tracking the Matsuoka oscillator (or any reference).
     CtPdMatsuoka,
+    /// 000: guided motion on the dual-worm arm (eqs. (1), (2), (14)-(21), the pointer);
+    /// needs `[controller.reedman]`, a `guided_circle` trajectory and a worm-driven plant.
+    ReedmanGuided,
 }
 
 /// `[controller]`.
@@ -194,6 +200,9 @@ pub struct ControllerConfig {
     /// What the controller commands (joint torques unless the rig takes motor currents).
     #[serde(default)]
     pub actuator: ActuatorConfig,
+    /// Settings of `law = "reedman_guided"` (000).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reedman: Option<ReedmanConfig>,
 }
 
 impl ControllerConfig {
@@ -203,6 +212,7 @@ impl ControllerConfig {
             LawKind::Method1 => self.method1.as_ref().map(|m| m.elbow),
             LawKind::CtPid => self.ct_pid.as_ref().map(|m| m.elbow),
             LawKind::CtPdMatsuoka => self.ct_pd_matsuoka.as_ref().map(|m| m.elbow),
+            LawKind::ReedmanGuided => self.reedman.as_ref().map(|m| m.elbow),
             LawKind::Method2 | LawKind::Method3 => None,
         }
         .unwrap_or(Elbow::Positive)
@@ -278,6 +288,8 @@ pub enum TrajectoryConfig {
     SureshCircle(SureshCircleConfig),
     /// 001: the Matsuoka oscillator's output as a joint reference.
     Matsuoka(MatsuokaConfig),
+    /// 000 §1.2 (c): the predefined path P(s), advanced by the user's force (not by time).
+    GuidedCircle(GuidedCircleConfig),
 }
 
 /// The plant model the emulator integrates.
@@ -289,6 +301,11 @@ pub enum PlantModel {
     /// The Micro-Box rig (002): the arm driven by a DC geared motor per joint through a D/A,
     /// taking motor currents; needs `[plant.motors]`.
     MicroboxRig,
+    /// The dual-worm arm of 000 (two worms per joint, backlash cancelled), taking motor
+    /// torques [alpha1, beta1, alpha2, beta2]; needs `[plant.dual_worm]` and `[plant.operator]`.
+    DualWormArm,
+    /// The single-worm baseline (one worm per joint, ordinary backlash) of the same rig.
+    SingleWormArm,
 }
 
 /// `[plant]`.
@@ -329,6 +346,12 @@ pub struct PlantConfig {
     /// Seeded sensor noise.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub noise: Option<NoiseConfig>,
+    /// The worm-driven joints, compliance, motors and sensors of 000's rig.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub dual_worm: Option<DualWormPlantConfig>,
+    /// The virtual operator at 000's handle.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub operator: Option<OperatorConfig>,
 }
 
 /// The shortest default command timeout (10 ms). This host's hypervisor stalls a process for
@@ -351,32 +374,3 @@ fn default_substeps() -> u32 {
     10
 }
 
-/// `[safety]`: controller-side watchdog limits.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct SafetyConfig {
-    /// Cycles without a new sensor sequence number before `sensor_stale` latches. The default
-    /// (20 at 1 kHz = 20 ms) rides out this machine's 3-6 ms hypervisor stalls of the plant
-    /// (MACHINE-NOTES.md).
-    #[serde(default = "default_stale_cycles")]
-    pub sensor_stale_cycles: u32,
-    /// Invalid sensor frames in a row before `invalid_frame` latches.
-    #[serde(default = "default_invalid_limit")]
-    pub invalid_frame_limit: u32,
-}
-
-impl Default for SafetyConfig {
-    fn default() -> Self {
-        Self {
-            sensor_stale_cycles: default_stale_cycles(),
-            invalid_frame_limit: default_invalid_limit(),
-        }
-    }
-}
-
-fn default_stale_cycles() -> u32 {
-    20
-}
-fn default_invalid_limit() -> u32 {
-    3
-}

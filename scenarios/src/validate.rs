@@ -15,7 +15,7 @@ fn one_line(text: &str) -> String {
     text.split_whitespace().collect::<Vec<_>>().join(" ")
 }
 
-fn invalid(file: &str, field: &str, value: impl ToString, allowed: &str) -> ScenarioError {
+pub(crate) fn invalid(file: &str, field: &str, value: impl ToString, allowed: &str) -> ScenarioError {
     ScenarioError::Invalid {
         file: file.to_string(),
         field: field.to_string(),
@@ -118,12 +118,8 @@ impl Scenario {
         validate_trajectory(&self.trajectory, file)?;
         validate_plant(&self.plant, file)?;
         crate::validate_parts::validate_plant_parts(self, file)?;
-        if !(1..=100_000).contains(&self.safety.sensor_stale_cycles) {
-            return Err(invalid(file, "safety.sensor_stale_cycles", self.safety.sensor_stale_cycles, "must be 1..=100000 cycles"));
-        }
-        if !(1..=100_000).contains(&self.safety.invalid_frame_limit) {
-            return Err(invalid(file, "safety.invalid_frame_limit", self.safety.invalid_frame_limit, "must be 1..=100000 frames"));
-        }
+        crate::reedman_config::validate_scenario(self, file)?;
+        self.safety.validate(file)?;
         for (who, rt) in [("rt.controller", &self.rt.controller), ("rt.plant", &self.rt.plant)] {
             if let Some(p) = rt.fifo_priority {
                 if !(1..=99).contains(&p) {

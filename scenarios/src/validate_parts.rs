@@ -25,7 +25,12 @@ fn positive(file: &str, field: &str, v: f64, unit: &str) -> Result<(), ScenarioE
     if v.is_finite() && v > 0.0 {
         Ok(())
     } else {
-        Err(invalid(file, field, v, &format!("must be a finite number > 0 {unit}")))
+        Err(invalid(
+            file,
+            field,
+            v,
+            &format!("must be a finite number > 0 {unit}"),
+        ))
     }
 }
 
@@ -33,7 +38,12 @@ fn non_negative(file: &str, field: &str, v: f64, unit: &str) -> Result<(), Scena
     if v.is_finite() && v >= 0.0 {
         Ok(())
     } else {
-        Err(invalid(file, field, v, &format!("must be a finite number >= 0 {unit}")))
+        Err(invalid(
+            file,
+            field,
+            v,
+            &format!("must be a finite number >= 0 {unit}"),
+        ))
     }
 }
 
@@ -48,7 +58,12 @@ fn all_finite(file: &str, field: &str, v: &[f64], unit: &str) -> Result<(), Scen
     if v.iter().all(|x| x.is_finite()) {
         Ok(())
     } else {
-        Err(invalid(file, field, format!("{v:?}"), &format!("must be finite ({unit})")))
+        Err(invalid(
+            file,
+            field,
+            format!("{v:?}"),
+            &format!("must be finite ({unit})"),
+        ))
     }
 }
 
@@ -73,7 +88,12 @@ pub(crate) fn to_frame_a(mut s: Scenario) -> Scenario {
 pub(crate) fn method1_extras(m: &Method1Config, file: &str) -> Result<(), ScenarioError> {
     if let Some(j) = m.nominal_inertia {
         for (i, v) in j.iter().enumerate() {
-            positive(file, &format!("controller.method1.nominal_inertia[{i}]"), *v, "kg m^2")?;
+            positive(
+                file,
+                &format!("controller.method1.nominal_inertia[{i}]"),
+                *v,
+                "kg m^2",
+            )?;
         }
     }
     Ok(())
@@ -88,34 +108,72 @@ fn missing(file: &str, table: &str, law: &str, keys: &str) -> ScenarioError {
     )
 }
 
-fn validate_disturbance(d: &DisturbanceConfig, field: &str, file: &str) -> Result<(), ScenarioError> {
+fn validate_disturbance(
+    d: &DisturbanceConfig,
+    field: &str,
+    file: &str,
+) -> Result<(), ScenarioError> {
     all_non_negative(file, &format!("{field}.amplitude"), &d.amplitude, "N m")?;
-    non_negative(file, &format!("{field}.omega_rad_s"), d.omega_rad_s, "rad/s")?;
+    non_negative(
+        file,
+        &format!("{field}.omega_rad_s"),
+        d.omega_rad_s,
+        "rad/s",
+    )?;
     all_finite(file, &format!("{field}.phase_rad"), &[d.phase_rad], "rad")?;
-    non_negative(file, &format!("{field}.sign_smoothing_rad_s"), d.sign_smoothing_rad_s, "rad/s")
+    non_negative(
+        file,
+        &format!("{field}.sign_smoothing_rad_s"),
+        d.sign_smoothing_rad_s,
+        "rad/s",
+    )
 }
 
 /// The settings table of every law other than Method 1.
 pub(crate) fn validate_law(c: &ControllerConfig, file: &str) -> Result<(), ScenarioError> {
     match c.law {
         LawKind::Method1 => Ok(()),
+        // Checked with its path and plant in reedman_config::validate_scenario.
+        LawKind::ReedmanGuided => Ok(()),
         LawKind::Method2 => {
-            let m = c.method2.as_ref().ok_or_else(|| missing(file, "method2", "method2", "kp and kd"))?;
+            let m = c
+                .method2
+                .as_ref()
+                .ok_or_else(|| missing(file, "method2", "method2", "kp and kd"))?;
             positive(file, "controller.method2.kp", m.kp, "(1/s^2)")?;
-            positive(file, "controller.method2.kd", m.kd, "(1/s)")
+            positive(file, "controller.method2.kd", m.kd, "(1/s)")?;
+            all_non_negative(
+                file,
+                "controller.method2.rotor_inertia",
+                &m.rotor_inertia,
+                "kg m^2",
+            )
         }
         LawKind::Method3 => {
-            let m = c
-                .method3
-                .as_ref()
-                .ok_or_else(|| missing(file, "method3", "method3", "kp, kd, g_wob and nominal_mass"))?;
+            let m = c.method3.as_ref().ok_or_else(|| {
+                missing(file, "method3", "method3", "kp, kd, g_wob and nominal_mass")
+            })?;
             positive(file, "controller.method3.kp", m.kp, "(1/s^2)")?;
             positive(file, "controller.method3.kd", m.kd, "(1/s)")?;
             positive(file, "controller.method3.g_wob", m.g_wob, "rad/s")?;
-            positive(file, "controller.method3.nominal_mass", m.nominal_mass, "kg")
+            positive(
+                file,
+                "controller.method3.nominal_mass",
+                m.nominal_mass,
+                "kg",
+            )?;
+            all_non_negative(
+                file,
+                "controller.method3.rotor_inertia",
+                &m.rotor_inertia,
+                "kg m^2",
+            )
         }
         LawKind::CtPid => {
-            let m = c.ct_pid.as_ref().ok_or_else(|| missing(file, "ct_pid", "ct_pid", "kp, kv and ki"))?;
+            let m = c
+                .ct_pid
+                .as_ref()
+                .ok_or_else(|| missing(file, "ct_pid", "ct_pid", "kp, kv and ki"))?;
             positive(file, "controller.ct_pid.kp", m.kp, "(1/s^2)")?;
             positive(file, "controller.ct_pid.kv", m.kv, "(1/s)")?;
             non_negative(file, "controller.ct_pid.ki", m.ki, "(1/s^3)")?;
@@ -127,7 +185,12 @@ pub(crate) fn validate_law(c: &ControllerConfig, file: &str) -> Result<(), Scena
                     "must be < kv kp: e''' + kv e'' + kp e' + ki e = 0 is unstable otherwise (Routh)",
                 ));
             }
-            all_non_negative(file, "controller.ct_pid.viscous_friction", &m.viscous_friction, "N m s/rad")?;
+            all_non_negative(
+                file,
+                "controller.ct_pid.viscous_friction",
+                &m.viscous_friction,
+                "N m s/rad",
+            )?;
             if let Some(d) = &m.cancel_disturbance {
                 validate_disturbance(d, "controller.ct_pid.cancel_disturbance", file)?;
             }
@@ -151,7 +214,10 @@ pub(crate) fn validate_law(c: &ControllerConfig, file: &str) -> Result<(), Scena
 }
 
 /// The observer estimator and the actuator interface.
-pub(crate) fn validate_estimator_and_actuator(c: &ControllerConfig, file: &str) -> Result<(), ScenarioError> {
+pub(crate) fn validate_estimator_and_actuator(
+    c: &ControllerConfig,
+    file: &str,
+) -> Result<(), ScenarioError> {
     if let VelocityEstimatorConfig::Observer { bandwidth_hz } = c.velocity {
         positive(file, "controller.velocity.bandwidth_hz", bandwidth_hz, "Hz")?;
     }
@@ -160,7 +226,12 @@ pub(crate) fn validate_estimator_and_actuator(c: &ControllerConfig, file: &str) 
         gear_ratio,
     } = c.actuator
     {
-        positive(file, "controller.actuator.torque_constant", torque_constant, "N m/A")?;
+        positive(
+            file,
+            "controller.actuator.torque_constant",
+            torque_constant,
+            "N m/A",
+        )?;
         positive(file, "controller.actuator.gear_ratio", gear_ratio, "")?;
     }
     Ok(())
@@ -170,6 +241,7 @@ pub(crate) fn validate_estimator_and_actuator(c: &ControllerConfig, file: &str) 
 pub(crate) fn validate_trajectory(t: &TrajectoryConfig, file: &str) -> Result<(), ScenarioError> {
     match t {
         TrajectoryConfig::MicroboxEllipse { .. } => Ok(()),
+        TrajectoryConfig::GuidedCircle(_) => Ok(()),
         TrajectoryConfig::XySteps(c) => {
             all_finite(file, "trajectory.start", &c.start, "m")?;
             if c.targets.is_empty() || c.targets.len() > MAX_STEP_TARGETS {
@@ -201,7 +273,12 @@ pub(crate) fn validate_trajectory(t: &TrajectoryConfig, file: &str) -> Result<()
             all_finite(file, "trajectory.center", &c.center, "rad")?;
             all_finite(file, "trajectory.gain", &c.gain, "rad")?;
             if !(c.step_s.is_finite() && c.step_s > 0.0 && c.step_s <= 0.01) {
-                return Err(invalid(file, "trajectory.step_s", c.step_s, "must be in (0, 0.01] s"));
+                return Err(invalid(
+                    file,
+                    "trajectory.step_s",
+                    c.step_s,
+                    "must be in (0, 0.01] s",
+                ));
             }
             positive(file, "trajectory.duration_s", c.duration_s, "s")
         }
@@ -214,7 +291,12 @@ pub(crate) fn validate_plant_parts(s: &Scenario, file: &str) -> Result<(), Scena
     if let Some(f) = &p.friction {
         all_non_negative(file, "plant.friction.viscous", &f.viscous, "N m s/rad")?;
         all_non_negative(file, "plant.friction.coulomb", &f.coulomb, "N m")?;
-        positive(file, "plant.friction.coulomb_smoothing_rad_s", f.coulomb_smoothing_rad_s, "rad/s")?;
+        positive(
+            file,
+            "plant.friction.coulomb_smoothing_rad_s",
+            f.coulomb_smoothing_rad_s,
+            "rad/s",
+        )?;
     }
     if let Some(d) = &p.disturbance {
         validate_disturbance(d, "plant.disturbance", file)?;
@@ -225,15 +307,40 @@ pub(crate) fn validate_plant_parts(s: &Scenario, file: &str) -> Result<(), Scena
         non_negative(file, "plant.noise.current_std_a", n.current_std_a, "A")?;
     }
     if let Some(m) = &p.motors {
-        positive(file, "plant.motors.torque_constant", m.torque_constant, "N m/A")?;
+        positive(
+            file,
+            "plant.motors.torque_constant",
+            m.torque_constant,
+            "N m/A",
+        )?;
         positive(file, "plant.motors.gear_ratio", m.gear_ratio, "")?;
-        non_negative(file, "plant.motors.rotor_inertia", m.rotor_inertia, "kg m^2")?;
+        non_negative(
+            file,
+            "plant.motors.rotor_inertia",
+            m.rotor_inertia,
+            "kg m^2",
+        )?;
         positive(file, "plant.motors.resistance_ohm", m.resistance_ohm, "Ohm")?;
-        positive(file, "plant.motors.supply_voltage_v", m.supply_voltage_v, "V")?;
+        positive(
+            file,
+            "plant.motors.supply_voltage_v",
+            m.supply_voltage_v,
+            "V",
+        )?;
         positive(file, "plant.motors.current_limit_a", m.current_limit_a, "A")?;
-        positive(file, "plant.motors.dac_full_scale_a", m.dac_full_scale_a, "A")?;
+        positive(
+            file,
+            "plant.motors.dac_full_scale_a",
+            m.dac_full_scale_a,
+            "A",
+        )?;
         if !(2..=24).contains(&m.dac_bits) {
-            return Err(invalid(file, "plant.motors.dac_bits", m.dac_bits, "must be 2..=24 bits"));
+            return Err(invalid(
+                file,
+                "plant.motors.dac_bits",
+                m.dac_bits,
+                "must be 2..=24 bits",
+            ));
         }
     }
     let takes_currents = matches!(s.controller.actuator, ActuatorConfig::MotorCurrent { .. });
@@ -256,6 +363,8 @@ pub(crate) fn validate_plant_parts(s: &Scenario, file: &str) -> Result<(), Scena
                 ));
             }
         }
+        // Checked with the law in reedman_config::validate_scenario (motor torques).
+        PlantModel::DualWormArm | PlantModel::SingleWormArm => {}
         PlantModel::RigidArm => {
             if takes_currents {
                 return Err(invalid(
@@ -276,4 +385,75 @@ pub(crate) fn validate_plant_parts(s: &Scenario, file: &str) -> Result<(), Scena
         ));
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::{AngleFrame, Scenario, TrajectoryConfig, BUILTIN_SCENARIOS};
+    use std::path::Path;
+
+    #[test]
+    fn every_builtin_scenario_loads_and_round_trips() {
+        for (name, _) in BUILTIN_SCENARIOS {
+            let s = Scenario::builtin(name).unwrap_or_else(|e| panic!("{name}: {e}"));
+            let text = s.to_toml_string().unwrap();
+            let back = Scenario::from_toml_str(&text, "resolved.toml", Path::new(".")).unwrap();
+            assert_eq!(s, back, "{name}");
+        }
+    }
+
+    #[test]
+    fn frame_b_angles_are_converted_to_frame_a_once_on_load() {
+        let s = Scenario::builtin("suresh-matsuoka").unwrap();
+        assert_eq!(s.plant.initial_q_frame, AngleFrame::A);
+        assert!((s.plant.initial_q[0] - (0.45 - core::f64::consts::FRAC_PI_2)).abs() < 1e-15);
+        assert_eq!(s.plant.initial_q[1], 0.25);
+        let TrajectoryConfig::Matsuoka(m) = &s.trajectory else {
+            panic!("not a Matsuoka trajectory")
+        };
+        assert_eq!(m.center_frame, AngleFrame::A);
+        assert!((m.center[0] + core::f64::consts::FRAC_PI_2).abs() < 1e-15);
+    }
+
+    fn suresh_with(replace: &str, by: &str) -> String {
+        let text = crate::builtin_scenario("suresh-pid").unwrap();
+        assert!(text.contains(replace), "suresh-pid.toml has no `{replace}`");
+        match Scenario::from_toml_str(&text.replacen(replace, by, 1), "bad.toml", Path::new(".")) {
+            Ok(_) => panic!("`{by}` was accepted"),
+            Err(e) => e.to_string(),
+        }
+    }
+
+    #[test]
+    fn an_unstable_pid_is_refused_with_the_routh_condition() {
+        let e = suresh_with("ki = 1000.0", "ki = 10000.0");
+        assert!(
+            e.contains("bad.toml") && e.contains("controller.ct_pid.ki") && e.contains("kv kp"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn a_rig_without_a_current_actuator_is_refused() {
+        let text = crate::builtin_scenario("microbox-method2").unwrap();
+        let start = text.find("[controller.actuator]").unwrap();
+        let end = text[start..].find("[trajectory]").unwrap() + start;
+        let bad = format!("{}{}", &text[..start], &text[end..]);
+        let e = Scenario::from_toml_str(&bad, "bad.toml", Path::new("."))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("controller.actuator.command") && e.contains("motor_current"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn a_measured_velocity_without_a_sensor_is_refused() {
+        let e = suresh_with("velocity_sensor = true", "velocity_sensor = false");
+        assert!(
+            e.contains("controller.velocity.estimator") && e.contains("velocity_sensor"),
+            "{e}"
+        );
+    }
 }

@@ -251,3 +251,91 @@ fn sigterm_and_sigint_end_both_daemons_with_reports_and_no_lost_sample() {
         assert!(run_dir.join("summary.json").is_file(), "{label}: no summary");
     }
 }
+
+/// Starts plant-emulator and controller directly (extra args for fault injection) on a
+/// scenario written from the default with `edit` applied; waits for both; returns
+/// (controller exit code, run folder).
+fn run_pair(name: &str, arm: &str, edit: &dyn Fn(String) -> String, plant_extra: &[&str], ctl_extra: &[&str]) -> (Option<i32>, std::path::PathBuf) {
+    let dir = scratch(name);
+    let scenario = default_scenario_with_arm(&dir, arm);
+    let text = edit(std::fs::read_to_string(&scenario).unwrap());
+    std::fs::write(&scenario, text + "\n").unwrap();
+    let run_dir = dir.join("run");
+    std::fs::create_dir_all(&run_dir).unwrap();
+    let sc = scenario.to_str().unwrap();
+    let rd = run_dir.to_str().unwrap();
+    let mut plant = Command::new(bin("plant-emulator"))
+        .args(["run", "--scenario", sc, "--out", rd])
+        .args(plant_extra)
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let ctl = Command::new(bin("controller"))
+        .args(["--scenario", sc, "--out", rd])
+        .args(ctl_extra)
+        .output()
+        .unwrap();
+    kill(plant.id(), 15);
+    plant.wait().unwrap();
+    (ctl.status.code(), run_dir)
+}
+
+fn with_duration(seconds: &str) -> impl Fn(String) -> String + '_ {
+    move |t: String| t.replacen("[timing]", &format!("[timing]\nduration_s = {seconds}"), 1)
+}
+
+#[test]
+fn invalid_sensor_frames_are_rejected_counted_and_latch_a_safe_stop() {
+    let _s = serial();
+    let (code, run_dir) = run_pair("nan_sensor", "fi-nan-sensor", &with_duration("10"), &["--inject-nan-sensor-after", "1500"], &[]);
+    assert_eq!(code, Some(3), "the controller must end on the fault");
+    let c = read_json(&run_dir.join("controller-report.json"));
+    let ev = events(&c, "safety.events");
+    assert_eq!(ev.first().map(|e| e.1.as_str()), Some("invalid_frame"), "{ev:?}");
+    assert_eq!(num(&c, "ipc.invalid_frames"), 3.0, "rejected and counted until the limit (3)");
+    let p = read_json(&run_dir.join("plant-report.json"));
+    assert_eq!(num(&p, "plant.moved_while_braked_rad"), 0.0);
+    assert!(num(&p, "driver.braked_ticks") > 0.0, "the plant did not brake");
+    // The commands after the fault were brakes.
+    let csv = std::fs::read_to_string(run_dir.join("telemetry.csv")).unwrap();
+    let last: Vec<&str> = csv.lines().last().unwrap().split(',').collect();
+    assert_eq!(last[20].parse::<u32>().unwrap() & 1, 0, "still enabled after the fault");
+}
+
+#[test]
+fn invalid_commands_are_rejected_counted_and_brake_the_plant() {
+    let _s = serial();
+    let (code, run_dir) = run_pair("nan_command", "fi-nan-cmd", &with_duration("10"), &[], &["--inject-nan-command-after", "1500"]);
+    assert_eq!(code, Some(3), "the controller must see the plant's brake and fault");
+    let p = read_json(&run_dir.join("plant-report.json"));
+    let pev = events(&p, "driver.events");
+    assert!(pev.iter().any(|e| e.1 == "invalid_command" && e.2.contains("braking")), "{pev:?}");
+    assert!(num(&p, "driver.invalid_commands") >= 3.0);
+    assert_eq!(num(&p, "plant.moved_while_braked_rad"), 0.0);
+    let c = read_json(&run_dir.join("controller-report.json"));
+    assert!(events(&c, "safety.events").iter().any(|e| e.1 == "plant_braked"));
+}
+
+#[test]
+fn a_torque_limit_and_a_deadline_budget_latch_their_faults() {
+    let _s = serial();
+    for (label, edit, kind) in [
+        ("tau_limit", "tau_max = [5.0, 5.0]", "limit_exceeded"),
+        ("deadline", "deadline_budget_us = 500", "deadline_fault"),
+    ] {
+        let replacement = match label {
+            "tau_limit" => "tau_max = [0.05, 0.05]",
+            _ => "deadline_budget_us = 1",
+        };
+        let e = move |t: String| with_duration("10")(t.replacen(edit, replacement, 1));
+        let (code, run_dir) = run_pair(label, "fi-limits", &e, &[], &[]);
+        assert_eq!(code, Some(3), "{label}");
+        let c = read_json(&run_dir.join("controller-report.json"));
+        let ev = events(&c, "safety.events");
+        assert_eq!(ev.first().map(|e| e.1.as_str()), Some(kind), "{label}: {ev:?}");
+        assert_eq!(c["safety"]["fault"], kind, "{label}");
+        let p = read_json(&run_dir.join("plant-report.json"));
+        assert_eq!(num(&p, "plant.moved_while_braked_rad"), 0.0, "{label}");
+        assert!(num(&p, "driver.braked_ticks") > 0.0, "{label}: the plant did not brake");
+    }
+}

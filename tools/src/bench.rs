@@ -66,9 +66,15 @@ pub struct ArmloopRun {
 pub struct BenchRun {
     pub bare: BareRun,
     pub cyclictest: Option<CyclictestRun>,
+    /// Ping on the controller's CPU, pong on the plant's (across cores).
     pub pingpong: PingPongRun,
+    /// Both ends on the controller's CPU.
+    pub pingpong_one_core: PingPongRun,
     pub timer: ArmloopRun,
+    /// Sensor trigger, controller and plant on their own CPUs (the scenario's placement).
     pub sensor: ArmloopRun,
+    /// Sensor trigger, the plant pinned to the controller's CPU.
+    pub sensor_one_core: ArmloopRun,
     pub steps: Vec<StepTiming>,
 }
 
@@ -138,25 +144,62 @@ fn rows_of(run: &BenchRun) -> Vec<(String, String, Quantiles)> {
         q_of(&run.bare.wakeup_us),
     )];
     if let Some(c) = &run.cyclictest {
-        rows.push(("cyclictest".to_string(), "(e) cyclictest wake-up".to_string(), q_of(&c.wakeup_us)));
+        rows.push((
+            "cyclictest".to_string(),
+            "(e) cyclictest wake-up".to_string(),
+            q_of(&c.wakeup_us),
+        ));
     }
     rows.push((
         "pingpong".to_string(),
-        "(b) iceoryx2 ping-pong round trip".to_string(),
+        "(b) iceoryx2 ping-pong, 2 cores".to_string(),
         q_of(&run.pingpong.round_trip_us),
     ));
-    for (tag, r) in [("timer", &run.timer), ("sensor", &run.sensor)] {
-        let name = format!("(c) armloop {tag}");
-        rows.push((format!("{tag}.wakeup"), format!("{name}: wake-up"), r.wakeup_us));
-        rows.push((format!("{tag}.execution"), format!("{name}: execution"), r.execution_us));
-        rows.push((format!("{tag}.sensor_to_command"), format!("{name}: sensor→command"), r.sensor_to_command_us));
-        rows.push((format!("{tag}.round_trip"), format!("{name}: round trip"), r.round_trip_us));
+    rows.push((
+        "pingpong_one_core".to_string(),
+        "(b) iceoryx2 ping-pong, 1 core".to_string(),
+        q_of(&run.pingpong_one_core.round_trip_us),
+    ));
+    for (tag, r) in [
+        ("timer", &run.timer),
+        ("sensor", &run.sensor),
+        ("sensor 1 core", &run.sensor_one_core),
+    ] {
+        let name = format!("(c) {tag}");
+        rows.push((
+            format!("{tag}.wakeup"),
+            format!("{name}: wake-up"),
+            r.wakeup_us,
+        ));
+        rows.push((
+            format!("{tag}.execution"),
+            format!("{name}: execution"),
+            r.execution_us,
+        ));
+        rows.push((
+            format!("{tag}.sensor_to_command"),
+            format!("{name}: sensor→command"),
+            r.sensor_to_command_us,
+        ));
+        rows.push((
+            format!("{tag}.round_trip"),
+            format!("{name}: round trip"),
+            r.round_trip_us,
+        ));
         if let Some(p) = r.plant_tick_latency_us {
-            rows.push((format!("{tag}.plant_tick"), format!("{name}: plant tick"), p));
+            rows.push((
+                format!("{tag}.plant_tick"),
+                format!("{name}: plant tick"),
+                p,
+            ));
         }
     }
     for s in &run.steps {
-        rows.push((format!("step.{}", s.what), format!("(d) {}", s.what), q_of(&s.step_us)));
+        rows.push((
+            format!("step.{}", s.what),
+            format!("(d) {}", s.what),
+            q_of(&s.step_us),
+        ));
     }
     rows
 }
@@ -189,7 +232,13 @@ pub fn median_rows(runs: &[BenchRun]) -> Vec<Row> {
         .collect()
 }
 
-fn ratio(label: &str, per_run: Vec<f64>, unit: &'static str, target: &str, ok: impl Fn(f64) -> bool) -> Ratio {
+fn ratio(
+    label: &str,
+    per_run: Vec<f64>,
+    unit: &'static str,
+    target: &str,
+    ok: impl Fn(f64) -> bool,
+) -> Ratio {
     let m = median(per_run.clone());
     Ratio {
         label: label.to_string(),
@@ -203,7 +252,8 @@ fn ratio(label: &str, per_run: Vec<f64>, unit: &'static str, target: &str, ok: i
 
 /// The ratios and targets, per run and as medians.
 pub fn ratios(runs: &[BenchRun]) -> Vec<Ratio> {
-    let per = |f: &dyn Fn(&BenchRun) -> Option<f64>| -> Vec<f64> { runs.iter().filter_map(f).collect() };
+    let per =
+        |f: &dyn Fn(&BenchRun) -> Option<f64>| -> Vec<f64> { runs.iter().filter_map(f).collect() };
     let mut out = vec![ratio(
         "timer wake-up p99 / bare-loop p99",
         per(&|r| Some(r.timer.wakeup_us.p99 / r.bare.wakeup_us.p99)),
@@ -214,7 +264,11 @@ pub fn ratios(runs: &[BenchRun]) -> Vec<Ratio> {
     if runs.iter().all(|r| r.cyclictest.is_some()) && !runs.is_empty() {
         out.push(ratio(
             "timer wake-up p99 / cyclictest p99",
-            per(&|r| r.cyclictest.as_ref().map(|c| r.timer.wakeup_us.p99 / c.wakeup_us.p99)),
+            per(&|r| {
+                r.cyclictest
+                    .as_ref()
+                    .map(|c| r.timer.wakeup_us.p99 / c.wakeup_us.p99)
+            }),
             "×",
             "≤ 1.2",
             |v| v <= 1.2,
@@ -227,20 +281,35 @@ pub fn ratios(runs: &[BenchRun]) -> Vec<Ratio> {
         "< 0.5 %",
         |v| v < 0.5,
     ));
-    out.push(ratio(
-        "sensor round trip p50 / ping-pong p50",
-        per(&|r| Some(r.sensor.round_trip_us.p50 / r.pingpong.round_trip_us.p50)),
-        "×",
-        "≤ 2",
-        |v| v <= 2.0,
-    ));
-    out.push(ratio(
-        "sensor round trip p99",
-        per(&|r| Some(r.sensor.round_trip_us.p99)),
-        "µs",
-        "< 50 µs",
-        |v| v < 50.0,
-    ));
+    for (tag, one) in [("2 cores", false), ("1 core", true)] {
+        let pick = move |r: &BenchRun| {
+            if one {
+                (
+                    r.sensor_one_core.round_trip_us,
+                    r.pingpong_one_core.round_trip_us,
+                )
+            } else {
+                (r.sensor.round_trip_us, r.pingpong.round_trip_us.into())
+            }
+        };
+        out.push(ratio(
+            &format!("sensor round trip p50 / ping-pong p50, {tag}"),
+            per(&|r| {
+                let (a, b) = pick(r);
+                Some(a.p50 / b.p50)
+            }),
+            "×",
+            "≤ 2",
+            |v| v <= 2.0,
+        ));
+        out.push(ratio(
+            &format!("sensor round trip p99, {tag}"),
+            per(&|r| Some(pick(r).0.p99)),
+            "µs",
+            "< 50 µs",
+            |v| v < 50.0,
+        ));
+    }
     out.push(ratio(
         "timer execution p99 (IPC included)",
         per(&|r| Some(r.timer.execution_us.p99)),
@@ -249,8 +318,15 @@ pub fn ratios(runs: &[BenchRun]) -> Vec<Ratio> {
         |v| v < 20.0,
     ));
     out.push(ratio(
-        "sensor execution p99 (IPC included)",
+        "sensor execution p99 (IPC included), 2 cores",
         per(&|r| Some(r.sensor.execution_us.p99)),
+        "µs",
+        "< 20 µs",
+        |v| v < 20.0,
+    ));
+    out.push(ratio(
+        "sensor execution p99 (IPC included), 1 core",
+        per(&|r| Some(r.sensor_one_core.execution_us.p99)),
         "µs",
         "< 20 µs",
         |v| v < 20.0,
@@ -259,7 +335,12 @@ pub fn ratios(runs: &[BenchRun]) -> Vec<Ratio> {
         for s in first.steps.iter().filter(|s| s.what.starts_with("law ")) {
             out.push(ratio(
                 &format!("{} step p99", s.what),
-                per(&|r| r.steps.iter().find(|x| x.what == s.what).map(|x| x.step_us.p99)),
+                per(&|r| {
+                    r.steps
+                        .iter()
+                        .find(|x| x.what == s.what)
+                        .map(|x| x.step_us.p99)
+                }),
                 "µs",
                 "< 2 µs",
                 |v| v < 2.0,
@@ -271,10 +352,19 @@ pub fn ratios(runs: &[BenchRun]) -> Vec<Ratio> {
 
 /// The bench's scenario: the default one on its own arm name, at the bench's period,
 /// duration, priority and trigger.
-pub fn bench_scenario(req: &BenchRequest, arm_name: &str, trigger: TriggerMode) -> Result<Scenario, ToolError> {
+pub fn bench_scenario(
+    req: &BenchRequest,
+    arm_name: &str,
+    trigger: TriggerMode,
+    one_core: bool,
+) -> Result<Scenario, ToolError> {
     let mut s = Scenario::builtin(scenarios::DEFAULT_SCENARIO)?;
     s.name = format!("bench-{}", trigger.as_str());
-    s.description = format!("armloop bench: the default scenario at {} µs, {} trigger", req.period_us, trigger.as_str());
+    s.description = format!(
+        "armloop bench: the default scenario at {} µs, {} trigger",
+        req.period_us,
+        trigger.as_str()
+    );
     s.arm_name = arm_name.to_string();
     s.timing.period_us = req.period_us;
     s.timing.duration_s = Some(req.duration_s as f64);
@@ -282,24 +372,39 @@ pub fn bench_scenario(req: &BenchRequest, arm_name: &str, trigger: TriggerMode) 
     s.timing.trigger = trigger;
     s.rt.controller.fifo_priority = Some(req.priority);
     s.rt.plant.fifo_priority = Some(req.priority.saturating_sub(1).max(1));
+    if one_core {
+        s.rt.plant.cpu = s.rt.controller.cpu;
+    }
     // ASSUMPTION (bench): the stale limit is 20 ms whatever the period, so that this host's
     // 3-6 ms hypervisor stalls (MACHINE-NOTES.md) do not latch `sensor_stale` at 10 kHz.
     let stale = 20_000u64.div_ceil(req.period_us).max(20);
     s.safety.sensor_stale_cycles = u32::try_from(stale).unwrap_or(u32::MAX);
+    // ASSUMPTION (bench): the plant's command timeout is 50 ms whatever the period: this host
+    // has stalled both vCPUs for 10-12 ms at once (seen in a 1 kHz sensor run), which would
+    // brake the plant and end a measurement early; the bench measures latency, not faults.
+    let timeout = 50_000u64.div_ceil(req.period_us).clamp(3, 1000);
+    s.plant.command_timeout_periods = Some(u32::try_from(timeout).unwrap_or(1000));
     s.validate(&format!("bench scenario ({arm_name})"))?;
     Ok(s)
 }
 
-fn run_armloop(req: &BenchRequest, dir: &Path, arm: &str, trigger: TriggerMode) -> Result<ArmloopRun, ToolError> {
-    let s = bench_scenario(req, arm, trigger)?;
+fn run_armloop(
+    req: &BenchRequest,
+    dir: &Path,
+    arm: &str,
+    trigger: TriggerMode,
+    one_core: bool,
+) -> Result<ArmloopRun, ToolError> {
+    let s = bench_scenario(req, arm, trigger, one_core)?;
     std::fs::create_dir_all(dir).map_err(|e| ToolError::File {
         file: dir.display().to_string(),
         reason: e.to_string(),
     })?;
     let text = format!(
-        "# armloop bench scenario: the default scenario at {} µs, {} trigger, {} s, FIFO {}.\n# ASSUMPTION (bench): sensor_stale_cycles = 20 ms of cycles (this host's hypervisor stalls).\n{}",
+        "# armloop bench scenario: the default scenario at {} µs, {} trigger{}, {} s, FIFO {}.\n# ASSUMPTION (bench): sensor_stale_cycles = 20 ms of cycles, command timeout 50 ms (this host's hypervisor stalls).\n{}",
         req.period_us,
         trigger.as_str(),
+        if one_core { ", plant on the controller's CPU" } else { "" },
         req.duration_s,
         req.priority,
         s.to_toml_string()?
@@ -335,7 +440,10 @@ fn run_armloop(req: &BenchRequest, dir: &Path, arm: &str, trigger: TriggerMode) 
 }
 
 /// Runs `f` on a fresh thread (so that its real-time set-up ends with it) and returns its value.
-fn on_thread<T: Send + 'static>(name: &str, f: impl FnOnce() -> Result<T, ToolError> + Send + 'static) -> Result<T, ToolError> {
+fn on_thread<T: Send + 'static>(
+    name: &str,
+    f: impl FnOnce() -> Result<T, ToolError> + Send + 'static,
+) -> Result<T, ToolError> {
     std::thread::Builder::new()
         .name(name.to_string())
         .spawn(f)
@@ -353,11 +461,15 @@ fn rt_request(req: &BenchRequest, cpu: Option<usize>) -> RtRequest {
     }
 }
 
-fn run_pingpong(req: &BenchRequest, arm: &str, ctl_cpu: Option<usize>, plant_cpu: Option<usize>, stop: &TerminationFlag) -> Result<PingPongRun, ToolError> {
-    let exe = std::env::current_exe().map_err(|e| ToolError::Spawn {
-        name: "armloop __pong".to_string(),
-        reason: e.to_string(),
-    })?;
+fn run_pingpong(
+    req: &BenchRequest,
+    arm: &str,
+    ctl_cpu: Option<usize>,
+    plant_cpu: Option<usize>,
+    stop: &TerminationFlag,
+) -> Result<PingPongRun, ToolError> {
+    // /proc/self/exe runs this very binary even if a rebuild replaced the file meanwhile.
+    let exe = PathBuf::from("/proc/self/exe");
     let mut args = vec![
         "__pong".to_string(),
         "--arm".to_string(),
@@ -380,8 +492,14 @@ fn run_pingpong(req: &BenchRequest, arm: &str, ctl_cpu: Option<usize>, plant_cpu
             reason: e.to_string(),
         })?;
     let (arm_t, stop_t) = (arm.to_string(), stop.clone());
-    let (period_ns, duration_ns, rt) = (req.period_us * 1_000, req.duration_s * 1_000_000_000, rt_request(req, ctl_cpu));
-    let result = on_thread("ping", move || pingpong::run_ping(&arm_t, period_ns, duration_ns, &rt, &stop_t));
+    let (period_ns, duration_ns, rt) = (
+        req.period_us * 1_000,
+        req.duration_s * 1_000_000_000,
+        rt_request(req, ctl_cpu),
+    );
+    let result = on_thread("ping", move || {
+        pingpong::run_ping(&arm_t, period_ns, duration_ns, &rt, &stop_t)
+    });
     // The pong side exits on the stop ping; make sure, then reap it.
     let deadline = std::time::Instant::now() + std::time::Duration::from_secs(3);
     loop {
@@ -399,42 +517,128 @@ fn run_pingpong(req: &BenchRequest, arm: &str, ctl_cpu: Option<usize>, plant_cpu
 }
 
 /// One whole bench run.
-fn run_once(req: &BenchRequest, dir: &Path, k: u32, stop: &TerminationFlag) -> Result<BenchRun, ToolError> {
+fn run_once(
+    req: &BenchRequest,
+    dir: &Path,
+    k: u32,
+    stop: &TerminationFlag,
+) -> Result<BenchRun, ToolError> {
     let base = Scenario::builtin(scenarios::DEFAULT_SCENARIO)?;
     let (ctl_cpu, plant_cpu) = (base.rt.controller.cpu, base.rt.plant.cpu);
     let period_ns = req.period_us * 1_000;
     let duration_ns = req.duration_s * 1_000_000_000;
     let pid = std::process::id();
 
-    eprintln!("armloop bench: run {}/{}: (a) bare loop, {} s", k + 1, req.runs, req.duration_s);
+    eprintln!(
+        "armloop bench: run {}/{}: (a) bare loop, {} s",
+        k + 1,
+        req.runs,
+        req.duration_s
+    );
     let (rt, stop_t) = (rt_request(req, ctl_cpu), stop.clone());
-    let bare = on_thread("bare-loop", move || bench_loops::run_bare(period_ns, duration_ns, &rt, &stop_t))?;
+    let bare = on_thread("bare-loop", move || {
+        bench_loops::run_bare(period_ns, duration_ns, &rt, &stop_t)
+    })?;
 
     let cyclictest = match (req.skip_cyclictest, cyclictest::find()) {
         (false, Some(bin)) => {
-            eprintln!("armloop bench: run {}/{}: (e) cyclictest, {} s", k + 1, req.runs, req.duration_s);
-            Some(cyclictest::run(&bin, req.period_us, req.priority, ctl_cpu, req.duration_s)?)
+            eprintln!(
+                "armloop bench: run {}/{}: (e) cyclictest, {} s",
+                k + 1,
+                req.runs,
+                req.duration_s
+            );
+            Some(cyclictest::run(
+                &bin,
+                req.period_us,
+                req.priority,
+                ctl_cpu,
+                req.duration_s,
+            )?)
         }
         _ => None,
     };
 
-    eprintln!("armloop bench: run {}/{}: (b) iceoryx2 ping-pong, {} s", k + 1, req.runs, req.duration_s);
-    let pingpong = run_pingpong(req, &format!("bench-pp-{pid}-{k}"), ctl_cpu, plant_cpu, stop)?;
+    eprintln!(
+        "armloop bench: run {}/{}: (b) iceoryx2 ping-pong, {} s",
+        k + 1,
+        req.runs,
+        req.duration_s
+    );
+    let pingpong = run_pingpong(
+        req,
+        &format!("bench-pp-{pid}-{k}"),
+        ctl_cpu,
+        plant_cpu,
+        stop,
+    )?;
+    eprintln!(
+        "armloop bench: run {}/{}: (b) iceoryx2 ping-pong on one core, {} s",
+        k + 1,
+        req.runs,
+        req.duration_s
+    );
+    let pingpong_one_core =
+        run_pingpong(req, &format!("bench-p1-{pid}-{k}"), ctl_cpu, ctl_cpu, stop)?;
 
-    eprintln!("armloop bench: run {}/{}: (c) armloop, timer trigger, {} s", k + 1, req.runs, req.duration_s);
-    let timer = run_armloop(req, &dir.join(format!("run{k}-timer")), &format!("bench-t-{pid}-{k}"), TriggerMode::Timer)?;
-    eprintln!("armloop bench: run {}/{}: (c) armloop, sensor trigger, {} s", k + 1, req.runs, req.duration_s);
-    let sensor = run_armloop(req, &dir.join(format!("run{k}-sensor")), &format!("bench-s-{pid}-{k}"), TriggerMode::Sensor)?;
+    eprintln!(
+        "armloop bench: run {}/{}: (c) armloop, timer trigger, {} s",
+        k + 1,
+        req.runs,
+        req.duration_s
+    );
+    let timer = run_armloop(
+        req,
+        &dir.join(format!("run{k}-timer")),
+        &format!("bench-t-{pid}-{k}"),
+        TriggerMode::Timer,
+        false,
+    )?;
+    eprintln!(
+        "armloop bench: run {}/{}: (c) armloop, sensor trigger, {} s",
+        k + 1,
+        req.runs,
+        req.duration_s
+    );
+    let sensor = run_armloop(
+        req,
+        &dir.join(format!("run{k}-sensor")),
+        &format!("bench-s-{pid}-{k}"),
+        TriggerMode::Sensor,
+        false,
+    )?;
+    eprintln!(
+        "armloop bench: run {}/{}: (c) armloop, sensor trigger on one core, {} s",
+        k + 1,
+        req.runs,
+        req.duration_s
+    );
+    let sensor_one_core = run_armloop(
+        req,
+        &dir.join(format!("run{k}-sensor-1core")),
+        &format!("bench-s1-{pid}-{k}"),
+        TriggerMode::Sensor,
+        true,
+    )?;
 
-    eprintln!("armloop bench: run {}/{}: (d) {} steps of every law", k + 1, req.runs, req.steps);
+    eprintln!(
+        "armloop bench: run {}/{}: (d) {} steps of every law",
+        k + 1,
+        req.runs,
+        req.steps
+    );
     let (steps_n, rt) = (req.steps, rt_request(req, ctl_cpu));
-    let (steps, _) = on_thread("law-steps", move || bench_loops::time_law_steps(steps_n, &rt))?;
+    let (steps, _) = on_thread("law-steps", move || {
+        bench_loops::time_law_steps(steps_n, &rt)
+    })?;
     Ok(BenchRun {
         bare,
         cyclictest,
         pingpong,
+        pingpong_one_core,
         timer,
         sensor,
+        sensor_one_core,
         steps,
     })
 }
@@ -455,14 +659,28 @@ pub fn run(req: &BenchRequest) -> Result<(PathBuf, BenchReport), ToolError> {
     let stop = armloop_rt::install_termination_flag()?;
     let dir = match &req.out {
         Some(d) => run_dir::create(Some(d))?,
-        None => run_dir::create(Some(&PathBuf::from("runs").join(format!("bench-{}", run_dir::utc_timestamp()))))?,
+        None => run_dir::create(Some(
+            &PathBuf::from("runs").join(format!("bench-{}", run_dir::utc_timestamp())),
+        ))?,
     };
     let mut each = Vec::new();
     for k in 0..req.runs {
         if stop.is_raised() {
             break;
         }
-        each.push(run_once(req, &dir, k, &stop)?);
+        match run_once(req, &dir, k, &stop) {
+            Ok(r) => each.push(r),
+            // Keep what the earlier runs measured; the later ones are lost.
+            Err(e) if !each.is_empty() => {
+                eprintln!(
+                    "armloop bench: run {} failed ({e}); reporting the {} run(s) before it",
+                    k + 1,
+                    each.len()
+                );
+                break;
+            }
+            Err(e) => return Err(e),
+        }
     }
     let rt_obtained = each
         .first()
@@ -472,9 +690,19 @@ pub fn run(req: &BenchRequest) -> Result<(PathBuf, BenchReport), ToolError> {
                 "{} {} on CPU {}, memory {}, cpu_dma_latency {}",
                 o.policy,
                 o.priority,
-                o.cpu.map(|c| c.to_string()).unwrap_or_else(|| "-".to_string()),
-                if o.memory_locked { "locked" } else { "NOT locked" },
-                if o.cpu_dma_latency_held { "held at 0" } else { "not held" }
+                o.cpu
+                    .map(|c| c.to_string())
+                    .unwrap_or_else(|| "-".to_string()),
+                if o.memory_locked {
+                    "locked"
+                } else {
+                    "NOT locked"
+                },
+                if o.cpu_dma_latency_held {
+                    "held at 0"
+                } else {
+                    "not held"
+                }
             )
         })
         .unwrap_or_default();
@@ -485,7 +713,9 @@ pub fn run(req: &BenchRequest) -> Result<(PathBuf, BenchReport), ToolError> {
         runs: each.len() as u32,
         host: HostFacts::read(),
         rt_obtained,
-        cyclictest: each.first().and_then(|r| r.cyclictest.as_ref().map(|c| c.command.clone())),
+        cyclictest: each
+            .first()
+            .and_then(|r| r.cyclictest.as_ref().map(|c| c.command.clone())),
         medians: median_rows(&each),
         ratios: ratios(&each),
         each_run: each,
@@ -540,12 +770,15 @@ pub fn render(r: &BenchReport, dir: &Path) -> String {
         );
     }
     for (k, run) in r.each_run.iter().enumerate() {
-        for a in [&run.timer, &run.sensor] {
+        for a in [&run.timer, &run.sensor, &run.sensor_one_core] {
             if let Some(f) = &a.failure {
                 out += &format!("  run {k} {}: FAILED: {f}\n", a.trigger);
             }
             if a.allocations_in_loop != 0 {
-                out += &format!("  run {k} {}: {} heap allocations in the loop\n", a.trigger, a.allocations_in_loop);
+                out += &format!(
+                    "  run {k} {}: {} heap allocations in the loop\n",
+                    a.trigger, a.allocations_in_loop
+                );
             }
         }
     }
@@ -570,7 +803,8 @@ mod tests {
                 period_us,
                 ..BenchRequest::default()
             };
-            let s = bench_scenario(&req, "bench-test", TriggerMode::Sensor).unwrap();
+            let s = bench_scenario(&req, "bench-test", TriggerMode::Sensor, true).unwrap();
+            assert_eq!(s.rt.plant.cpu, s.rt.controller.cpu);
             assert_eq!(s.timing.period_us, period_us);
             assert_eq!(s.timing.trigger, TriggerMode::Sensor);
             assert!(u64::from(s.safety.sensor_stale_cycles) * period_us >= 20_000);

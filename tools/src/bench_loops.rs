@@ -10,7 +10,9 @@ use armloop_rt::{
 };
 use controller::laws::{Law, LawInput};
 use controller::ControllerCycle;
-use ipc_types::SensorFrame;
+use hw_driver::{Actuation, Hardware};
+use ipc_types::{CommandMode, SensorFrame};
+use plant_emulator::EmulatedArm;
 use scenarios::Scenario;
 
 /// What the bare loop measured.
@@ -24,7 +26,12 @@ pub struct BareRun {
 }
 
 /// A bare periodic loop: sleep to the release, note the wake-up latency, nothing else.
-pub fn run_bare(period_ns: u64, duration_ns: u64, rt: &RtRequest, stop: &TerminationFlag) -> Result<BareRun, ToolError> {
+pub fn run_bare(
+    period_ns: u64,
+    duration_ns: u64,
+    rt: &RtRequest,
+    stop: &TerminationFlag,
+) -> Result<BareRun, ToolError> {
     let mut hist = LatencyHistogram::new()?;
     let (_guard, rt_report) = apply_rt_setup("bare-loop", rt);
     let mut clock = MonotonicClock;
@@ -60,13 +67,15 @@ pub struct StepTiming {
     pub step_us: Percentiles,
 }
 
+/// Calls `step(k)` with k = 0, 1, 2, ... (never repeating: a cycle must see new sequence
+/// numbers), first `iterations / 10` times to warm up, then `iterations` times timed.
 fn time_steps(iterations: u64, mut step: impl FnMut(u64)) -> Result<Percentiles, ToolError> {
     let mut hist = LatencyHistogram::new()?;
-    // Warm the caches and branch predictors first.
-    for k in 0..iterations / 10 {
+    let warm_up = iterations / 10;
+    for k in 0..warm_up {
         step(k);
     }
-    for k in 0..iterations {
+    for k in warm_up..warm_up + iterations {
         let a = MonotonicClock::now();
         step(k);
         let b = MonotonicClock::now();
@@ -77,7 +86,10 @@ fn time_steps(iterations: u64, mut step: impl FnMut(u64)) -> Result<Percentiles,
 
 /// Times `iterations` steps of every law found in the shipped scenarios (the first scenario of
 /// each law), and of the default scenario's whole controller cycle without IPC.
-pub fn time_law_steps(iterations: u64, rt: &RtRequest) -> Result<(Vec<StepTiming>, RtReport), ToolError> {
+pub fn time_law_steps(
+    iterations: u64,
+    rt: &RtRequest,
+) -> Result<(Vec<StepTiming>, RtReport), ToolError> {
     let (_guard, rt_report) = apply_rt_setup("law-steps", rt);
     let mut out = Vec::new();
     let mut seen = Vec::new();
@@ -119,23 +131,82 @@ pub fn time_law_steps(iterations: u64, rt: &RtRequest) -> Result<(Vec<StepTiming
     }
     let s = Scenario::builtin(scenarios::DEFAULT_SCENARIO)?;
     if let Some(mut cycle) = ControllerCycle::from_scenario(&s) {
-        let mut events = EventLog::with_capacity(1024);
+        // Closed loop on the scenario's emulated plant (stepped outside the timed part), so the
+        // cycle runs the law as in a real run instead of braking on a frozen plant.
+        let mut plant = EmulatedArm::from_scenario(&s);
+        let mut events = EventLog::with_capacity(4096);
         let period_ns = s.timing.period_ns();
+        let base_ns = 1_000_000_000u64;
         let mut frame = SensorFrame::zeroed();
-        frame.q = s.plant.initial_q;
-        let step_us = time_steps(iterations, |k| {
-            let now = 1_000_000_000 + k * period_ns;
+        let mut enabled = 0u64;
+        let mut hist = LatencyHistogram::new()?;
+        let warm_up = iterations / 10;
+        for k in 0..warm_up + iterations {
+            let now = base_ns + k * period_ns;
+            let reading = plant
+                .read(now)
+                .map_err(|e| ToolError::RunFailed(e.to_string()))?;
+            frame.q = reading.q;
+            frame.applied_tau = reading.applied_tau;
             frame.header.sequence = k + 1;
             frame.header.sample_time_ns = now;
             frame.header.publish_time_ns = now;
-            let t_s = (k as f64 * period_ns as f64 * 1e-9) % 7.0;
-            std::hint::black_box(cycle.step(t_s, now + 1_000, Some(&frame), &mut events));
-        })?;
+            let t_s = k as f64 * period_ns as f64 * 1e-9;
+            let a = MonotonicClock::now();
+            let out = cycle.step(t_s, now + 1_000, Some(&frame), &mut events);
+            let b = MonotonicClock::now();
+            if k >= warm_up {
+                hist.record_ns(b.saturating_sub(a));
+            }
+            if out.flags & ipc_types::command_flags::ENABLE != 0 {
+                enabled += 1;
+                let act = Actuation {
+                    mode: CommandMode::JointTorque,
+                    tau: [out.tau[0], out.tau[1]],
+                    motor: [0.0; 4],
+                    pointer: [0.0; 2],
+                };
+                plant
+                    .write(&act, now)
+                    .map_err(|e| ToolError::RunFailed(e.to_string()))?;
+            } else {
+                plant.safe_stop();
+            }
+        }
+        if enabled < iterations / 2 {
+            return Err(ToolError::RunFailed(format!(
+                "the timed controller cycle braked on {} of {} steps: it would time the braking path, not the law",
+                iterations + warm_up - enabled,
+                iterations + warm_up
+            )));
+        }
         out.push(StepTiming {
             what: "controller cycle (no IPC)".to_string(),
             scenario: s.name.clone(),
-            step_us,
+            step_us: hist.percentiles_us(),
         });
     }
     Ok((out, rt_report))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_law_and_the_closed_loop_cycle_are_timed() {
+        let rt = RtRequest {
+            fifo_priority: None,
+            cpu: None,
+            lock_memory: false,
+            hold_cpu_dma_latency: false,
+        };
+        let (steps, _) = time_law_steps(2_000, &rt).unwrap();
+        assert!(steps.iter().any(|s| s.what == "law method1"), "{steps:?}");
+        let cycle = steps
+            .iter()
+            .find(|s| s.what == "controller cycle (no IPC)")
+            .unwrap();
+        assert_eq!(cycle.step_us.count, 2_000);
+    }
 }

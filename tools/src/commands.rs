@@ -47,7 +47,12 @@ pub fn doctor(clean_nodes: bool) -> ExitCode {
         .unwrap_or(80);
     let cpus: Vec<usize> = base
         .as_ref()
-        .map(|s| [s.rt.controller.cpu, s.rt.plant.cpu].into_iter().flatten().collect())
+        .map(|s| {
+            [s.rt.controller.cpu, s.rt.plant.cpu]
+                .into_iter()
+                .flatten()
+                .collect()
+        })
         .unwrap_or_default();
     let checks = doctor::run_checks(priority, &cpus);
     print!("{}", doctor::render(&checks));

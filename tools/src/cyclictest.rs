@@ -37,9 +37,17 @@ pub fn parse_histogram(text: &str) -> Result<(LatencyHistogram, u64), String> {
     for line in text.lines() {
         let line = line.trim();
         if let Some(v) = line.strip_prefix("# Histogram Overflows:") {
-            overflows = v.split_whitespace().next().and_then(|s| s.parse().ok()).unwrap_or(0);
+            overflows = v
+                .split_whitespace()
+                .next()
+                .and_then(|s| s.parse().ok())
+                .unwrap_or(0);
         } else if let Some(v) = line.strip_prefix("# Max Latencies:") {
-            max_us = v.split_whitespace().next().and_then(|s| s.parse().ok()).unwrap_or(0);
+            max_us = v
+                .split_whitespace()
+                .next()
+                .and_then(|s| s.parse().ok())
+                .unwrap_or(0);
         } else if !line.starts_with('#') {
             let mut it = line.split_whitespace();
             if let (Some(a), Some(b), None) = (it.next(), it.next(), it.next()) {
@@ -62,7 +70,13 @@ pub fn parse_histogram(text: &str) -> Result<(LatencyHistogram, u64), String> {
 }
 
 /// Runs `cyclictest -m -p<priority> -i<period> -D<duration> -q -t1 -a<cpu> -h<max>`.
-pub fn run(bin: &Path, period_us: u64, priority: u8, cpu: Option<usize>, duration_s: u64) -> Result<CyclictestRun, ToolError> {
+pub fn run(
+    bin: &Path,
+    period_us: u64,
+    priority: u8,
+    cpu: Option<usize>,
+    duration_s: u64,
+) -> Result<CyclictestRun, ToolError> {
     let mut args = vec![
         "-m".to_string(),
         format!("-p{priority}"),
@@ -76,10 +90,13 @@ pub fn run(bin: &Path, period_us: u64, priority: u8, cpu: Option<usize>, duratio
         args.push(format!("-a{c}"));
     }
     let command = format!("{} {}", bin.display(), args.join(" "));
-    let out = Command::new(bin).args(&args).output().map_err(|e| ToolError::Spawn {
-        name: "cyclictest".to_string(),
-        reason: e.to_string(),
-    })?;
+    let out = Command::new(bin)
+        .args(&args)
+        .output()
+        .map_err(|e| ToolError::Spawn {
+            name: "cyclictest".to_string(),
+            reason: e.to_string(),
+        })?;
     if !out.status.success() {
         return Err(ToolError::RunFailed(format!(
             "`{command}` exited with {}: {}",
@@ -88,7 +105,8 @@ pub fn run(bin: &Path, period_us: u64, priority: u8, cpu: Option<usize>, duratio
         )));
     }
     let text = String::from_utf8_lossy(&out.stdout);
-    let (h, overflows) = parse_histogram(&text).map_err(|e| ToolError::RunFailed(format!("`{command}`: {e}")))?;
+    let (h, overflows) =
+        parse_histogram(&text).map_err(|e| ToolError::RunFailed(format!("`{command}`: {e}")))?;
     Ok(CyclictestRun {
         command,
         wakeup_us: h.percentiles_us(),
@@ -114,6 +132,8 @@ mod tests {
 
     #[test]
     fn output_without_a_histogram_is_an_error() {
-        assert!(parse_histogram("T: 0 ( 1) P:80 I:1000 C: 10 Min: 1 Act: 2 Avg: 3 Max: 4").is_err());
+        assert!(
+            parse_histogram("T: 0 ( 1) P:80 I:1000 C: 10 Min: 1 Act: 2 Avg: 3 Max: 4").is_err()
+        );
     }
 }

@@ -33,7 +33,12 @@ pub struct Check {
     pub fix: String,
 }
 
-fn check(name: &'static str, level: Level, found: impl Into<String>, fix: impl Into<String>) -> Check {
+fn check(
+    name: &'static str,
+    level: Level,
+    found: impl Into<String>,
+    fix: impl Into<String>,
+) -> Check {
     Check {
         name,
         level,
@@ -106,7 +111,9 @@ pub fn judge_preempt(model: &str) -> Check {
         check(
             name,
             Level::Warn,
-            format!("{model}: fully preemptible but not real-time; tails of a few hundred µs remain"),
+            format!(
+                "{model}: fully preemptible but not real-time; tails of a few hundred µs remain"
+            ),
             fix_rt,
         )
     } else if model.starts_with("PREEMPT_DYNAMIC") {
@@ -157,10 +164,22 @@ pub fn judge_rtprio(limit: Option<Limit>, root: bool, priority: u8) -> Check {
     let name = "RLIMIT_RTPRIO";
     let fix = format!("add `<user> - rtprio {priority}` to /etc/security/limits.conf (or `LimitRTPRIO={priority}` in the systemd unit), or run as root");
     match limit {
-        _ if root => check(name, Level::Ok, "running as root (CAP_SYS_NICE): the limit does not apply", ""),
+        _ if root => check(
+            name,
+            Level::Ok,
+            "running as root (CAP_SYS_NICE): the limit does not apply",
+            "",
+        ),
         Some(Limit { soft: None, .. }) => check(name, Level::Ok, "unlimited", ""),
-        Some(Limit { soft: Some(v), .. }) if v >= u64::from(priority) => check(name, Level::Ok, format!("{v} ≥ {priority}"), ""),
-        Some(Limit { soft: Some(v), .. }) => check(name, Level::Fail, format!("{v} < priority {priority}: SCHED_FIFO will be refused"), fix),
+        Some(Limit { soft: Some(v), .. }) if v >= u64::from(priority) => {
+            check(name, Level::Ok, format!("{v} ≥ {priority}"), "")
+        }
+        Some(Limit { soft: Some(v), .. }) => check(
+            name,
+            Level::Fail,
+            format!("{v} < priority {priority}: SCHED_FIFO will be refused"),
+            fix,
+        ),
         None => check(name, Level::Warn, "not found in /proc/self/limits", fix),
     }
 }
@@ -174,13 +193,23 @@ pub fn judge_memlock(limit: Option<Limit>, root: bool) -> Check {
     let name = "RLIMIT_MEMLOCK";
     let fix = "add `<user> - memlock unlimited` to /etc/security/limits.conf (or `LimitMEMLOCK=infinity` in the systemd unit), or run as root";
     match limit {
-        _ if root => check(name, Level::Ok, "running as root (CAP_IPC_LOCK): the limit does not apply", ""),
+        _ if root => check(
+            name,
+            Level::Ok,
+            "running as root (CAP_IPC_LOCK): the limit does not apply",
+            "",
+        ),
         Some(Limit { soft: None, .. }) => check(name, Level::Ok, "unlimited", ""),
-        Some(Limit { soft: Some(v), .. }) if v >= MEMLOCK_NEEDED => check(name, Level::Ok, format!("{} MiB", v >> 20), ""),
+        Some(Limit { soft: Some(v), .. }) if v >= MEMLOCK_NEEDED => {
+            check(name, Level::Ok, format!("{} MiB", v >> 20), "")
+        }
         Some(Limit { soft: Some(v), .. }) => check(
             name,
             Level::Fail,
-            format!("{} KiB: mlockall will be refused, pages may fault in the loop", v >> 10),
+            format!(
+                "{} KiB: mlockall will be refused, pages may fault in the loop",
+                v >> 10
+            ),
             fix,
         ),
         None => check(name, Level::Warn, "not found in /proc/self/limits", fix),
@@ -196,7 +225,12 @@ pub fn judge_isolated(isolated: &[usize], nohz_full: &[usize], wanted: &[usize])
         cpus.join(",")
     );
     if isolated.is_empty() {
-        return check(name, Level::Warn, "none: the loops share their CPUs with everything else", fix);
+        return check(
+            name,
+            Level::Warn,
+            "none: the loops share their CPUs with everything else",
+            fix,
+        );
     }
     let missing: Vec<String> = wanted
         .iter()
@@ -207,17 +241,34 @@ pub fn judge_isolated(isolated: &[usize], nohz_full: &[usize], wanted: &[usize])
     if missing.is_empty() {
         check(name, Level::Ok, found, "")
     } else {
-        check(name, Level::Warn, format!("{found}; CPU(s) {} used by armloop are not isolated", missing.join(",")), fix)
+        check(
+            name,
+            Level::Warn,
+            format!(
+                "{found}; CPU(s) {} used by armloop are not isolated",
+                missing.join(",")
+            ),
+            fix,
+        )
     }
 }
 
 /// Judges the free space of /dev/shm (bytes).
 pub fn judge_shm(free: Option<u64>) -> Check {
     let name = "/dev/shm space";
-    let fix = "`mount -o remount,size=512M /dev/shm` (containers: `--shm-size=512m` and `--ipc=host`)";
+    let fix =
+        "`mount -o remount,size=512M /dev/shm` (containers: `--shm-size=512m` and `--ipc=host`)";
     match free {
         Some(b) if b >= 64 << 20 => check(name, Level::Ok, format!("{} MiB free", b >> 20), ""),
-        Some(b) => check(name, Level::Fail, format!("{} MiB free: iceoryx2 may fail to create its shared memory", b >> 20), fix),
+        Some(b) => check(
+            name,
+            Level::Fail,
+            format!(
+                "{} MiB free: iceoryx2 may fail to create its shared memory",
+                b >> 20
+            ),
+            fix,
+        ),
         None => check(name, Level::Fail, "no /dev/shm", fix),
     }
 }
@@ -225,8 +276,16 @@ pub fn judge_shm(free: Option<u64>) -> Check {
 /// Judges the iceoryx2 nodes of armloop found on the host.
 pub fn judge_nodes(nodes: &[ipc_types::PeerNode]) -> Check {
     let name = "iceoryx2 nodes";
-    let dead: Vec<String> = nodes.iter().filter(|n| !n.alive).map(|n| format!("{} (pid {})", n.name, n.pid)).collect();
-    let alive: Vec<String> = nodes.iter().filter(|n| n.alive).map(|n| format!("{} (pid {})", n.name, n.pid)).collect();
+    let dead: Vec<String> = nodes
+        .iter()
+        .filter(|n| !n.alive)
+        .map(|n| format!("{} (pid {})", n.name, n.pid))
+        .collect();
+    let alive: Vec<String> = nodes
+        .iter()
+        .filter(|n| n.alive)
+        .map(|n| format!("{} (pid {})", n.name, n.pid))
+        .collect();
     let live_note = if alive.is_empty() {
         "no live armloop node".to_string()
     } else {
@@ -251,14 +310,17 @@ fn try_fifo(priority: u8) -> Result<(), String> {
             sched_priority: i32::from(priority),
         };
         // SAFETY: sets the policy of this (throw-away) thread with a valid parameter struct.
-        let rc = unsafe { libc::pthread_setschedparam(libc::pthread_self(), libc::SCHED_FIFO, &param) };
+        let rc =
+            unsafe { libc::pthread_setschedparam(libc::pthread_self(), libc::SCHED_FIFO, &param) };
         if rc == 0 {
             Ok(())
         } else {
             Err(std::io::Error::from_raw_os_error(rc).to_string())
         }
     });
-    handle.join().unwrap_or_else(|_| Err("the test thread panicked".to_string()))
+    handle
+        .join()
+        .unwrap_or_else(|_| Err("the test thread panicked".to_string()))
 }
 
 fn shm_free_bytes() -> Option<u64> {
@@ -288,8 +350,15 @@ pub fn run_checks(priority: u8, cpus: &[usize]) -> Vec<Check> {
             format!("run as root, or `setcap cap_sys_nice+ep $(which controller plant-emulator)`, or raise RLIMIT_RTPRIO to {priority}"),
         ),
     });
-    out.push(judge_rtprio(parse_limit(&limits, "Max realtime priority"), root, priority));
-    out.push(judge_memlock(parse_limit(&limits, "Max locked memory"), root));
+    out.push(judge_rtprio(
+        parse_limit(&limits, "Max realtime priority"),
+        root,
+        priority,
+    ));
+    out.push(judge_memlock(
+        parse_limit(&limits, "Max locked memory"),
+        root,
+    ));
     out.push(judge_preempt(&armloop_rt::kernel_preempt_model()));
     let cmdline = read("/proc/cmdline");
     let isolated = parse_cpu_list(&read("/sys/devices/system/cpu/isolated"))
@@ -309,17 +378,33 @@ pub fn run_checks(priority: u8, cpus: &[usize]) -> Vec<Check> {
             ),
         },
     );
-    out.push(judge_rt_runtime(&read("/proc/sys/kernel/sched_rt_runtime_us")));
+    out.push(judge_rt_runtime(&read(
+        "/proc/sys/kernel/sched_rt_runtime_us",
+    )));
     out.push(judge_shm(shm_free_bytes()));
-    let online = std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1);
-    let missing: Vec<String> = cpus.iter().filter(|c| **c >= online).map(usize::to_string).collect();
+    let online = std::thread::available_parallelism()
+        .map(|n| n.get())
+        .unwrap_or(1);
+    let missing: Vec<String> = cpus
+        .iter()
+        .filter(|c| **c >= online)
+        .map(usize::to_string)
+        .collect();
     out.push(if missing.is_empty() {
-        check("CPUs", Level::Ok, format!("{online} online; controller and plant pinned to {cpus:?}"), "")
+        check(
+            "CPUs",
+            Level::Ok,
+            format!("{online} online; controller and plant pinned to {cpus:?}"),
+            "",
+        )
     } else {
         check(
             "CPUs",
             Level::Fail,
-            format!("{online} online; CPU(s) {} named by the scenario's [rt] do not exist", missing.join(",")),
+            format!(
+                "{online} online; CPU(s) {} named by the scenario's [rt] do not exist",
+                missing.join(",")
+            ),
             "set `cpu` in [rt.controller] and [rt.plant] to existing CPUs",
         )
     });
@@ -360,7 +445,8 @@ pub fn worst(checks: &[Check]) -> Level {
 mod tests {
     use super::*;
 
-    const LIMITS: &str = "Limit                     Soft Limit           Hard Limit           Units     \n\
+    const LIMITS: &str =
+        "Limit                     Soft Limit           Hard Limit           Units     \n\
 Max cpu time              unlimited            unlimited            seconds   \n\
 Max locked memory         8388608              8388608              bytes     \n\
 Max realtime priority     0                    0                    \n\
@@ -370,10 +456,25 @@ Max realtime timeout      unlimited            unlimited            us        \n
     fn limits_are_parsed_from_proc_text() {
         assert_eq!(
             parse_limit(LIMITS, "Max locked memory"),
-            Some(Limit { soft: Some(8_388_608), hard: Some(8_388_608) })
+            Some(Limit {
+                soft: Some(8_388_608),
+                hard: Some(8_388_608)
+            })
         );
-        assert_eq!(parse_limit(LIMITS, "Max realtime priority"), Some(Limit { soft: Some(0), hard: Some(0) }));
-        assert_eq!(parse_limit(LIMITS, "Max realtime timeout"), Some(Limit { soft: None, hard: None }));
+        assert_eq!(
+            parse_limit(LIMITS, "Max realtime priority"),
+            Some(Limit {
+                soft: Some(0),
+                hard: Some(0)
+            })
+        );
+        assert_eq!(
+            parse_limit(LIMITS, "Max realtime timeout"),
+            Some(Limit {
+                soft: None,
+                hard: None
+            })
+        );
         assert_eq!(parse_limit(LIMITS, "Max nothing"), None);
     }
 
@@ -385,7 +486,10 @@ Max realtime timeout      unlimited            unlimited            us        \n
         let mem = judge_memlock(parse_limit(LIMITS, "Max locked memory"), false);
         assert_eq!(mem.level, Level::Fail);
         assert!(mem.found.contains("8192 KiB"), "{}", mem.found);
-        assert_eq!(judge_rtprio(parse_limit(LIMITS, "Max realtime priority"), true, 80).level, Level::Ok);
+        assert_eq!(
+            judge_rtprio(parse_limit(LIMITS, "Max realtime priority"), true, 80).level,
+            Level::Ok
+        );
         assert_eq!(judge_memlock(None, true).level, Level::Ok);
     }
 
@@ -417,7 +521,11 @@ Max realtime timeout      unlimited            unlimited            us        \n
         assert_eq!(judge_preempt("PREEMPT_RT").level, Level::Ok);
         let c = judge_preempt("PREEMPT_DYNAMIC(none)");
         assert_eq!(c.level, Level::Warn);
-        assert!(c.fix.contains("linux-image-rt") && c.fix.contains("preempt=full"), "{}", c.fix);
+        assert!(
+            c.fix.contains("linux-image-rt") && c.fix.contains("preempt=full"),
+            "{}",
+            c.fix
+        );
         assert_eq!(judge_preempt("PREEMPT_DYNAMIC(full)").level, Level::Warn);
         assert_eq!(judge_preempt("voluntary/none").level, Level::Warn);
     }
@@ -435,7 +543,11 @@ Max realtime timeout      unlimited            unlimited            us        \n
         assert_eq!(judge_shm(Some(1 << 30)).level, Level::Ok);
         assert_eq!(judge_shm(Some(1 << 20)).level, Level::Fail);
         assert_eq!(judge_shm(None).level, Level::Fail);
-        let dead = ipc_types::PeerNode { name: "controller/arm0".to_string(), pid: 42, alive: false };
+        let dead = ipc_types::PeerNode {
+            name: "controller/arm0".to_string(),
+            pid: 42,
+            alive: false,
+        };
         let c = judge_nodes(&[dead]);
         assert_eq!(c.level, Level::Warn);
         assert!(c.found.contains("controller/arm0 (pid 42)") && c.fix.contains("--clean-nodes"));

@@ -74,7 +74,13 @@ pub fn run_pong(arm: &str, rt: &RtRequest, max_s: f64) -> Result<(), ToolError> 
 
 /// The ping side: waits (up to 10 s) for the pong process to answer, then pings every
 /// `period_ns` for `duration_ns` with the real-time set-up `rt` and records each round trip.
-pub fn run_ping(arm: &str, period_ns: u64, duration_ns: u64, rt: &RtRequest, stop: &TerminationFlag) -> Result<PingPongRun, ToolError> {
+pub fn run_ping(
+    arm: &str,
+    period_ns: u64,
+    duration_ns: u64,
+    rt: &RtRequest,
+    stop: &TerminationFlag,
+) -> Result<PingPongRun, ToolError> {
     let node = create_node("bench-ping", arm).map_err(ipc)?;
     let pings = open_service::<SensorFrame>(&node, arm)
         .map_err(ipc)?
@@ -111,7 +117,9 @@ pub fn run_ping(arm: &str, period_ns: u64, duration_ns: u64, rt: &RtRequest, sto
         }
     }
     if !connected {
-        return Err(ToolError::RunFailed("the pong process never answered (10 s)".to_string()));
+        return Err(ToolError::RunFailed(
+            "the pong process never answered (10 s)".to_string(),
+        ));
     }
     let (_guard, rt_report) = apply_rt_setup("ping", rt);
     let mut hist = LatencyHistogram::new()?;

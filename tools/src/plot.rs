@@ -109,8 +109,14 @@ fn bounds(values: impl Iterator<Item = f64>, log: bool) -> (f64, f64) {
 /// Draws `series` into the PNG at `path`.
 pub fn draw(path: &Path, chart: &Chart, series: &[Series]) -> Result<(), ToolError> {
     ensure_font();
-    let (x0, x1) = bounds(series.iter().flat_map(|s| s.points.iter().map(|p| p.0)), chart.x_log);
-    let (y0, y1) = bounds(series.iter().flat_map(|s| s.points.iter().map(|p| p.1)), chart.y_log);
+    let (x0, x1) = bounds(
+        series.iter().flat_map(|s| s.points.iter().map(|p| p.0)),
+        chart.x_log,
+    );
+    let (y0, y1) = bounds(
+        series.iter().flat_map(|s| s.points.iter().map(|p| p.1)),
+        chart.y_log,
+    );
     let root = BitMapBackend::new(path, chart.size).into_drawing_area();
     root.fill(&WHITE).map_err(|e| plot_err(path, e))?;
     let mut builder = ChartBuilder::on(&root);
@@ -178,7 +184,12 @@ where
             .points
             .iter()
             .copied()
-            .filter(|(x, y)| x.is_finite() && y.is_finite() && (!chart.x_log || *x > 0.0) && (!chart.y_log || *y > 0.0))
+            .filter(|(x, y)| {
+                x.is_finite()
+                    && y.is_finite()
+                    && (!chart.x_log || *x > 0.0)
+                    && (!chart.y_log || *y > 0.0)
+            })
             .collect();
         let legend = match chart.style {
             Style::Lines => c
@@ -188,9 +199,9 @@ where
                 .draw_series(pts.into_iter().map(|p| Circle::new(p, 1, color.filled())))
                 .map_err(|e| plot_err(path, e))?,
         };
-        legend
-            .label(s.name.as_str())
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(3)));
+        legend.label(s.name.as_str()).legend(move |(x, y)| {
+            PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(3))
+        });
     }
     c.configure_series_labels()
         .background_style(WHITE.mix(0.85))

@@ -115,9 +115,19 @@ fn machine_notes(dir: &Path, s: Option<&Summary>) -> Vec<String> {
             "{who}: {} priority {}, CPU {}, memory {}, cpu_dma_latency {}",
             r.policy,
             r.priority,
-            r.cpu.map(|c| c.to_string()).unwrap_or_else(|| "not pinned".to_string()),
-            if r.memory_locked { "locked" } else { "NOT locked" },
-            if r.cpu_dma_latency_held { "held at 0" } else { "not held" }
+            r.cpu
+                .map(|c| c.to_string())
+                .unwrap_or_else(|| "not pinned".to_string()),
+            if r.memory_locked {
+                "locked"
+            } else {
+                "NOT locked"
+            },
+            if r.cpu_dma_latency_held {
+                "held at 0"
+            } else {
+                "not held"
+            }
         )
     };
     if let Some(c) = read_json::<ControllerReport>(&dir.join("controller-report.json")) {
@@ -144,7 +154,10 @@ fn machine_notes(dir: &Path, s: Option<&Summary>) -> Vec<String> {
 pub type FigureLogs = Vec<(String, HlogData)>;
 
 /// Reads every figure of `dir` (interval logs first, the JSON reports as fallback).
-pub fn figure_rows(dir: &Path, s: Option<&Summary>) -> Result<(Vec<FigureRow>, FigureLogs), ToolError> {
+pub fn figure_rows(
+    dir: &Path,
+    s: Option<&Summary>,
+) -> Result<(Vec<FigureRow>, FigureLogs), ToolError> {
     let mut rows = Vec::new();
     let mut logs = Vec::new();
     for (figure, label) in FIGURES {
@@ -252,8 +265,15 @@ pub fn decimate(pts: Vec<(f64, f64)>, max: usize) -> Vec<(f64, f64)> {
     let bin = pts.len().div_ceil(max / 2);
     let mut out = Vec::with_capacity(max);
     for chunk in pts.chunks(bin) {
-        let lo = chunk.iter().copied().fold((0.0, f64::INFINITY), |a, p| if p.1 < a.1 { p } else { a });
-        let hi = chunk.iter().copied().fold((0.0, f64::NEG_INFINITY), |a, p| if p.1 > a.1 { p } else { a });
+        let lo = chunk
+            .iter()
+            .copied()
+            .fold((0.0, f64::INFINITY), |a, p| if p.1 < a.1 { p } else { a });
+        let hi =
+            chunk.iter().copied().fold(
+                (0.0, f64::NEG_INFINITY),
+                |a, p| if p.1 > a.1 { p } else { a },
+            );
         out.push(lo);
         out.push(hi);
     }
@@ -265,7 +285,8 @@ pub fn build(dir: &Path) -> Result<RunReport, ToolError> {
     if !dir.is_dir() {
         return Err(ToolError::File {
             file: dir.display().to_string(),
-            reason: "not a run folder (no such directory); give the folder `armloop run` printed".to_string(),
+            reason: "not a run folder (no such directory); give the folder `armloop run` printed"
+                .to_string(),
         });
     }
     let summary = load_summary(dir);
@@ -279,9 +300,17 @@ pub fn build(dir: &Path) -> Result<RunReport, ToolError> {
     let mut plots = Vec::new();
     if !logs.is_empty() {
         let path = dir.join(PERCENTILE_PNG);
-        let series: Vec<Series> = logs.iter().map(|(l, d)| percentile_series(l, &d.total)).collect();
+        let series: Vec<Series> = logs
+            .iter()
+            .map(|(l, d)| percentile_series(l, &d.total))
+            .collect();
         let title = match summary.as_ref() {
-            Some(s) => format!("{}: latency by percentile ({} µs period, {} trigger)", s.scenario, s.period_us, trigger_of(s)),
+            Some(s) => format!(
+                "{}: latency by percentile ({} µs period, {} trigger)",
+                s.scenario,
+                s.period_us,
+                trigger_of(s)
+            ),
             None => "latency by percentile".to_string(),
         };
         let mut chart = Chart::new(&title, "percentile", "latency (µs)");
@@ -296,7 +325,11 @@ pub fn build(dir: &Path) -> Result<RunReport, ToolError> {
         let series = over_time_series(&csv_path)?;
         if series.iter().any(|s| !s.points.is_empty()) {
             let path = dir.join(OVER_TIME_PNG);
-            let mut chart = Chart::new("latency over time (every cycle)", "time (s)", "latency (µs)");
+            let mut chart = Chart::new(
+                "latency over time (every cycle)",
+                "time (s)",
+                "latency (µs)",
+            );
             chart.y_log = true;
             chart.style = Style::Dots;
             plot::draw(&path, &chart, &series)?;
@@ -337,7 +370,12 @@ pub fn render(r: &RunReport) -> String {
                 s.end_reason
             );
         }
-        None => out += &format!("armloop report {} (no summary: figures from the interval logs only)\n", r.dir.display()),
+        None => {
+            out += &format!(
+                "armloop report {} (no summary: figures from the interval logs only)\n",
+                r.dir.display()
+            )
+        }
     }
     out += &format!(
         "  {:<20} {:>9} {:>9} {:>9} {:>9} {:>9} {:>9} {:>9}  (µs)\n",
@@ -355,7 +393,11 @@ pub fn render(r: &RunReport) -> String {
             q.p999,
             q.p9999,
             q.max,
-            if row.source == "json" { "  (from the JSON report)" } else { "" }
+            if row.source == "json" {
+                "  (from the JSON report)"
+            } else {
+                ""
+            }
         );
     }
     if let Some(s) = &r.summary {
@@ -372,7 +414,9 @@ pub fn render(r: &RunReport) -> String {
         out += &format!(
             "  skipped releases     controller {}, plant {}\n",
             t.skipped_releases,
-            t.plant_skipped_releases.map(|v| v.to_string()).unwrap_or_else(|| "-".to_string())
+            t.plant_skipped_releases
+                .map(|v| v.to_string())
+                .unwrap_or_else(|| "-".to_string())
         );
         out += &format!(
             "  allocations          {} from the heap in the loop\n",
@@ -404,6 +448,9 @@ mod tests {
     #[test]
     fn a_missing_folder_is_a_clear_error() {
         let e = build(Path::new("/no/such/run")).unwrap_err().to_string();
-        assert!(e.contains("/no/such/run") && e.contains("run folder"), "{e}");
+        assert!(
+            e.contains("/no/such/run") && e.contains("run folder"),
+            "{e}"
+        );
     }
 }

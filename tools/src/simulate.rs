@@ -70,7 +70,10 @@ pub fn simulate(req: &SimulateRequest) -> Result<SimOutcome, ToolError> {
 pub fn command(req: &SimulateRequest) -> std::process::ExitCode {
     match simulate(req) {
         Ok(o) => {
-            print!("{}", summary::render(&o.summary, &o.dir.display().to_string()));
+            print!(
+                "{}",
+                summary::render(&o.summary, &o.dir.display().to_string())
+            );
             if let Some(f) = &o.summary.safety.fault {
                 eprintln!("armloop: the run ended on a latched fault: {f}");
                 return std::process::ExitCode::from(1);
@@ -90,14 +93,15 @@ pub fn simulate_into(scenario: &Scenario, file: &str, dir: &Path) -> Result<Summ
     let f = std::fs::File::create(&csv_path).map_err(|e| file_err(&csv_path, e))?;
     let mut w = BufWriter::with_capacity(1 << 20, f);
     writeln!(w, "{CSV_HEADER}").map_err(|e| file_err(&csv_path, e))?;
-    let report = run_lockstep(scenario, file, |frame| write_row(&mut w, frame))
-        .map_err(|e| match e {
+    let report =
+        run_lockstep(scenario, file, |frame| write_row(&mut w, frame)).map_err(|e| match e {
             LockstepError::Tool(t) => t,
             LockstepError::Io(io) => file_err(&csv_path, io),
         })?;
     w.flush().map_err(|e| file_err(&csv_path, e))?;
     let summary = summary::build(&report, None, "offline", BTreeMap::new());
-    let text = serde_json::to_string_pretty(&summary).map_err(|e| file_err(&dir.join("summary.json"), e))?;
+    let text = serde_json::to_string_pretty(&summary)
+        .map_err(|e| file_err(&dir.join("summary.json"), e))?;
     run_dir::write(dir, "summary.json", &text)?;
     Ok(summary)
 }
@@ -181,7 +185,8 @@ pub fn run_lockstep(
         let reading = hw
             .read(tick_ns)
             .map_err(|e| ToolError::RunFailed(format!("plant: {e}")))?;
-        let mut frame: SensorFrame = sensor_frame(&reading, guard.state(), guard.consecutive_invalid());
+        let mut frame: SensorFrame =
+            sensor_frame(&reading, guard.state(), guard.consecutive_invalid());
         frame.header.sequence = k + 1;
         frame.header.sample_time_ns = tick_ns;
         frame.header.publish_time_ns = tick_ns;
@@ -192,7 +197,14 @@ pub fn run_lockstep(
         let mut last = (last_cmd_seq, last_cmd_sample_ns, last_round_trip_ns);
         if !sensor_trigger {
             // Timer trigger: the command of cycle k−1 arrived before this tick.
-            plant_apply(&mut hw, &mut guard, &mut pending, tick_ns, &mut last, &mut plant_events)?;
+            plant_apply(
+                &mut hw,
+                &mut guard,
+                &mut pending,
+                tick_ns,
+                &mut last,
+                &mut plant_events,
+            )?;
         }
 
         // Controller cycle k, `controller_phase` later, on frame k.
@@ -211,10 +223,18 @@ pub fn run_lockstep(
         cmd.tau = [out.tau[0], out.tau[1]];
         cmd.mode = out.mode as u32;
         cmd.motor = out.motor;
+        cmd.pointer = out.pointer;
         pending = Some(cmd);
         if sensor_trigger {
             // Sensor trigger: the plant waits for this command within tick k.
-            plant_apply(&mut hw, &mut guard, &mut pending, release_ns, &mut last, &mut plant_events)?;
+            plant_apply(
+                &mut hw,
+                &mut guard,
+                &mut pending,
+                release_ns,
+                &mut last,
+                &mut plant_events,
+            )?;
         }
         (last_cmd_seq, last_cmd_sample_ns, last_round_trip_ns) = last;
 

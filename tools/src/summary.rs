@@ -196,8 +196,14 @@ pub fn render(s: &Summary, dir: &str) -> String {
     let mm = |m: f64| m * 1e3;
     let t = &s.tracking;
     let mut out = format!(
-        "armloop {}: {} ({}, {} µs period, {} cycles, {:.2} s) → {dir}\n",
-        s.mode, s.scenario, s.law, s.period_us, s.cycles, s.duration_s
+        "armloop {}: {} ({}, {} µs period, {} trigger, {} cycles, {:.2} s) → {dir}\n",
+        s.mode,
+        s.scenario,
+        s.law,
+        s.period_us,
+        if s.timing.trigger.is_empty() { "timer" } else { s.timing.trigger.as_str() },
+        s.cycles,
+        s.duration_s
     );
     out += &format!(
         "  tracking           rms {:.3} mm, max {:.3} mm; x {:+.3} ± {:.3} mm, y {:+.3} ± {:.3} mm (mean ± std)\n",

@@ -19,7 +19,11 @@ fn a_small_run_folder_renders_a_table_and_two_plots() {
     csv.push('\n');
     for k in 0..2_500u64 {
         let t_ns = 5_000_000_000 + k * 1_000_000;
-        let wake = if k == 1_000 { 4_000_000 } else { 20_000 + (k % 50) * 500 };
+        let wake = if k == 1_000 {
+            4_000_000
+        } else {
+            20_000 + (k % 50) * 500
+        };
         rec.record(0, t_ns, wake).unwrap();
         rec.record(1, t_ns, 7_000).unwrap();
         if k % 2 == 0 {
@@ -37,7 +41,11 @@ fn a_small_run_folder_renders_a_table_and_two_plots() {
     std::fs::write(dir.join("telemetry.csv"), csv).unwrap();
 
     let r = tools::report::build(&dir).unwrap();
-    let counts: Vec<(String, u64)> = r.rows.iter().map(|row| (row.figure.clone(), row.q.count)).collect();
+    let counts: Vec<(String, u64)> = r
+        .rows
+        .iter()
+        .map(|row| (row.figure.clone(), row.q.count))
+        .collect();
     assert_eq!(
         counts,
         vec![
@@ -55,7 +63,10 @@ fn a_small_run_folder_renders_a_table_and_two_plots() {
         assert_eq!(&bytes[1..4], b"PNG", "{}", p.display());
     }
     let text = tools::report::render(&r);
-    assert!(text.contains("wake-up latency") && text.contains("round trip"), "{text}");
+    assert!(
+        text.contains("wake-up latency") && text.contains("round trip"),
+        "{text}"
+    );
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

@@ -22,7 +22,13 @@ pub struct CtPd {
 impl CtPd {
     /// The law on the nominal `arm` with F(q') = `viscous` q'.
     pub fn new(arm: Arm, k: f64, b: f64, elbow: Elbow, viscous: Vec2) -> Self {
-        Self { arm, k, b, elbow, viscous }
+        Self {
+            arm,
+            k,
+            b,
+            elbow,
+            viscous,
+        }
     }
 
     /// One step.

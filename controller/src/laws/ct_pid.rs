@@ -56,7 +56,15 @@ pub struct CtPid {
 
 impl CtPid {
     /// The law on the nominal `arm` with F(q') = `viscous` q' and, if given, a known tau_d.
-    pub fn new(arm: Arm, kp: f64, kv: f64, ki: f64, elbow: Elbow, viscous: Vec2, disturbance: Option<KnownDisturbance>) -> Self {
+    pub fn new(
+        arm: Arm,
+        kp: f64,
+        kv: f64,
+        ki: f64,
+        elbow: Elbow,
+        viscous: Vec2,
+        disturbance: Option<KnownDisturbance>,
+    ) -> Self {
         Self {
             arm,
             kp,
@@ -105,9 +113,22 @@ mod tests {
 
     #[test]
     fn on_an_exact_model_the_error_obeys_the_third_order_law() {
-        let arm = Arm::new(&ArmParams::from_toml_str(scenarios::builtin_arm("suresh").unwrap(), "suresh").unwrap());
-        let mut law = CtPid::new(arm.clone(), 300.0, 30.0, 1000.0, Elbow::Positive, Vec2::zeros(), None);
-        let mut s = arm_model::ArmState { q: Vec2::new(-1.0, 0.3), dq: Vec2::zeros() };
+        let arm = Arm::new(
+            &ArmParams::from_toml_str(scenarios::builtin_arm("suresh").unwrap(), "suresh").unwrap(),
+        );
+        let mut law = CtPid::new(
+            arm.clone(),
+            300.0,
+            30.0,
+            1000.0,
+            Elbow::Positive,
+            Vec2::zeros(),
+            None,
+        );
+        let mut s = arm_model::ArmState {
+            q: Vec2::new(-1.0, 0.3),
+            dq: Vec2::zeros(),
+        };
         let target = Vec2::new(-1.2, 0.6);
         let dt = 1e-3;
         for k in 0..3000 {
@@ -115,7 +136,11 @@ mod tests {
                 t_s: k as f64 * dt,
                 q: s.q,
                 dq: s.dq,
-                reference: Reference::Joint(JointRef { q: target, dq: Vec2::zeros(), ddq: Vec2::zeros() }),
+                reference: Reference::Joint(JointRef {
+                    q: target,
+                    dq: Vec2::zeros(),
+                    ddq: Vec2::zeros(),
+                }),
             };
             let tau = law.step(&input, dt).unwrap().tau;
             s = arm.integrate(s, tau, dt, 4);

@@ -18,11 +18,24 @@ pub struct Method3 {
 
 impl Method3 {
     /// Method 3 on the nominal `arm`.
-    pub fn new(arm: Arm, kp: f64, kd: f64, form: CartesianForm, g_wob: f64, nominal_mass: f64, nominal: WobNominal) -> Self {
+    pub fn new(
+        arm: Arm,
+        kp: f64,
+        kd: f64,
+        form: CartesianForm,
+        g_wob: f64,
+        nominal_mass: f64,
+        nominal: WobNominal,
+    ) -> Self {
         Self {
             core: Method2::new(arm, kp, kd, form),
             wob: WorkspaceObserver::new(g_wob, nominal_mass, nominal),
         }
+    }
+
+    /// Adds the reflected rotor inertia to the core's nominal M(q) diagonal (kg m^2).
+    pub fn set_rotor_inertia(&mut self, rotor_inertia: arm_model::Vec2) {
+        self.core.rotor_inertia = rotor_inertia;
     }
 
     /// The Direct Cartesian core's form.
@@ -34,9 +47,10 @@ impl Method3 {
     pub fn step(&mut self, input: &LawInput, dt: f64) -> Result<LawOutput, LawError> {
         let r = input.reference.cartesian(self.core.arm());
         let c = self.core.command(input.q, input.dq, &r)?;
-        // Fig. 13: the estimate from the last step is added to this step's force command.
-        let f_ref = c.force + self.wob.estimate();
-        self.wob.update(f_ref, c.tip_velocity, &c.mx, dt);
+        // Fig. 13: F_ref = M_x a + F_dis_hat.
+        let f_hat = self.wob.observe(c.tip_velocity, &c.mx, dt);
+        let f_ref = c.force + f_hat;
+        self.wob.commit(f_ref, c.tip_velocity, &c.mx);
         Ok(LawOutput {
             tau: c.jacobian.transpose() * f_ref + c.tau_extra,
             q_ref: super::q_ref_for_telemetry(self.core.arm(), &input.reference, input.q),

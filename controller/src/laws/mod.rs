@@ -7,6 +7,7 @@ mod method1;
 mod method2;
 mod method3;
 mod nominal;
+pub mod reedman;
 mod wob;
 
 pub use ct_pd::CtPd;
@@ -73,6 +74,9 @@ pub enum Law {
     CtPid(CtPid),
     /// 001's PD on the Matsuoka oscillator.
     CtPd(CtPd),
+    /// 000's guided motion on the dual-worm arm. It needs the whole sensor frame (gauges,
+    /// currents, handle): the cycle runs it through `reedman::step_on_frame`, not `step`.
+    ReedmanGuided(Box<reedman::ReedmanGuided>),
 }
 
 impl Law {
@@ -86,12 +90,15 @@ impl Law {
                 law.nominal_inertia = m.nominal_inertia.map(v2);
                 Self::Method1(law)
             }),
-            LawKind::Method2 => c
-                .method2
-                .as_ref()
-                .map(|m| Self::Method2(Method2::new(arm.clone(), m.kp, m.kd, m.form))),
+            LawKind::Method2 => c.method2.as_ref().map(|m| {
+                let mut law = Method2::new(arm.clone(), m.kp, m.kd, m.form);
+                law.rotor_inertia = v2(m.rotor_inertia);
+                Self::Method2(law)
+            }),
             LawKind::Method3 => c.method3.as_ref().map(|m| {
-                Self::Method3(Method3::new(arm.clone(), m.kp, m.kd, m.form, m.g_wob, m.nominal_mass, m.observer))
+                let mut law = Method3::new(arm.clone(), m.kp, m.kd, m.form, m.g_wob, m.nominal_mass, m.observer);
+                law.set_rotor_inertia(v2(m.rotor_inertia));
+                Self::Method3(law)
             }),
             LawKind::CtPid => c.ct_pid.as_ref().map(|m| {
                 Self::CtPid(CtPid::new(
@@ -108,6 +115,20 @@ impl Law {
                 .ct_pd_matsuoka
                 .as_ref()
                 .map(|m| Self::CtPd(CtPd::new(arm.clone(), m.k, m.b, m.elbow, v2(m.viscous_friction)))),
+            // It needs the path too: see `Law::from_scenario`.
+            LawKind::ReedmanGuided => None,
+        }
+    }
+
+    /// The law a whole scenario describes: as [`Law::from_config`], and also the laws that
+    /// need more than `[controller]` (000's guided motion needs its path). `None` if a table is
+    /// missing or the guided path is out of reach (validation reports both first).
+    pub fn from_scenario(s: &scenarios::Scenario, arm: &Arm) -> Option<Self> {
+        match s.controller.law {
+            LawKind::ReedmanGuided => reedman::ReedmanGuided::from_scenario(s, arm)?
+                .ok()
+                .map(|l| Self::ReedmanGuided(Box::new(l))),
+            _ => Self::from_config(&s.controller, arm),
         }
     }
 
@@ -119,6 +140,11 @@ impl Law {
             Self::Method3(l) => l.step(input, dt),
             Self::CtPid(l) => l.step(input, dt),
             Self::CtPd(l) => l.step(input, dt),
+            // Never reached: the cycle steps this law on the whole frame. Commands nothing.
+            Self::ReedmanGuided(_) => Ok(LawOutput {
+                tau: Vec2::zeros(),
+                q_ref: input.q,
+            }),
         }
     }
 
@@ -130,6 +156,7 @@ impl Law {
             Self::Method3(_) => "method3",
             Self::CtPid(_) => "ct_pid",
             Self::CtPd(_) => "ct_pd_matsuoka",
+            Self::ReedmanGuided(_) => "reedman_guided",
         }
     }
 
@@ -147,6 +174,7 @@ impl Law {
                 if l.cancels_disturbance() { "tau_d in the law" } else { "nominal model, tau_d in the plant only" }
             ),
             Self::CtPd(_) => "ct_pd_matsuoka".to_string(),
+            Self::ReedmanGuided(_) => "reedman_guided(000 eqs. (1), (2), (14)-(21), pointer)".to_string(),
         }
     }
 }

@@ -65,7 +65,12 @@ impl Matsuoka {
         let h = self.step_s;
         let s = self.state;
         let add = |a: [f64; 4], k: [f64; 4], f: f64| {
-            [a[0] + f * k[0], a[1] + f * k[1], a[2] + f * k[2], a[3] + f * k[3]]
+            [
+                a[0] + f * k[0],
+                a[1] + f * k[1],
+                a[2] + f * k[2],
+                a[3] + f * k[3],
+            ]
         };
         let k1 = self.rhs(s);
         let k2 = self.rhs(add(s, k1, 0.5 * h));
@@ -100,7 +105,8 @@ impl Matsuoka {
             self.steps += 1;
         }
         let d = self.rhs(self.state);
-        let dy = if self.state[0] > 0.0 { d[0] } else { 0.0 } - if self.state[2] > 0.0 { d[2] } else { 0.0 };
+        let dy = if self.state[0] > 0.0 { d[0] } else { 0.0 }
+            - if self.state[2] > 0.0 { d[2] } else { 0.0 };
         let y = self.y_out();
         JointRef {
             q: self.center + self.gain * y,

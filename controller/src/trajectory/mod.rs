@@ -2,12 +2,14 @@
 //! joints, at scenario time t. Sampling is allocation-free; the Matsuoka oscillator keeps
 //! state, so sampling takes `&mut self`.
 
+mod guided_circle;
 mod matsuoka;
 mod microbox_ellipse;
 mod reference;
 mod suresh_circle;
 mod xy_steps;
 
+pub use guided_circle::GuidedCircleStart;
 pub use matsuoka::Matsuoka;
 pub use microbox_ellipse::MicroboxEllipse;
 pub use reference::Reference;
@@ -36,6 +38,8 @@ pub enum Trajectory {
     SureshCircle(SureshCircle),
     /// 001's Matsuoka oscillator (a joint reference).
     Matsuoka(Matsuoka),
+    /// 000's guided circle (advanced by the law; as a trajectory, its start at rest).
+    GuidedCircle(GuidedCircleStart),
 }
 
 impl Trajectory {
@@ -58,6 +62,7 @@ impl Trajectory {
                 omega: s.omega_rad_s,
             }),
             TrajectoryConfig::Matsuoka(m) => Self::Matsuoka(Matsuoka::from_config(m)),
+            TrajectoryConfig::GuidedCircle(c) => Self::GuidedCircle(GuidedCircleStart::new(c)),
         }
     }
 
@@ -68,6 +73,7 @@ impl Trajectory {
             Self::XySteps(s) => Reference::Cartesian(s.sample(t)),
             Self::SureshCircle(c) => Reference::Cartesian(c.sample(t)),
             Self::Matsuoka(m) => Reference::Joint(m.sample(t)),
+            Self::GuidedCircle(g) => Reference::Cartesian(g.sample(t)),
         }
     }
 
@@ -78,6 +84,7 @@ impl Trajectory {
             Self::XySteps(s) => s.duration_s(),
             Self::SureshCircle(c) => c.duration_s(),
             Self::Matsuoka(m) => m.duration_s,
+            Self::GuidedCircle(g) => g.duration_s(),
         }
     }
 }

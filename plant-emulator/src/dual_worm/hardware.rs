@@ -166,3 +166,30 @@ impl Hardware for DualWormEmulator {
         self.unpower();
     }
 }
+
+impl DualWormEmulator {
+    /// The rig a scenario describes (`model = "dual_worm_arm"` or `"single_worm_arm"` with
+    /// `[plant.dual_worm]`, `[plant.operator]` and a `guided_circle` trajectory); `None` if
+    /// any of them is missing (validation reports that first).
+    pub fn from_scenario(s: &scenarios::Scenario) -> Option<Self> {
+        let kind = match s.plant.model {
+            scenarios::PlantModel::DualWormArm => DriveKind::DualWorm,
+            scenarios::PlantModel::SingleWormArm => DriveKind::SingleWorm,
+            _ => return None,
+        };
+        let scenarios::TrajectoryConfig::GuidedCircle(path) = &s.trajectory else {
+            return None;
+        };
+        Some(Self::new(&RigSpec {
+            arm: &s.arm,
+            plant: s.plant.dual_worm.as_ref()?,
+            kind,
+            operator: s.plant.operator.as_ref()?,
+            path,
+            initial_q: s.plant.initial_q,
+            encoder_counts_per_rev: s.plant.encoder_counts_per_rev,
+            period_ns: s.timing.period_ns(),
+            f_u_min: s.controller.reedman.as_ref().map(|c| c.f_u_min).unwrap_or(0.0),
+        }))
+    }
+}

@@ -8,11 +8,18 @@
 pub mod arm;
 pub mod compliance;
 pub mod friction;
+pub mod hardware;
 pub mod joint;
 pub mod mesh;
 pub mod motor;
+pub mod operator;
+pub mod sensors;
+pub mod truth;
 
 pub use arm::{ArmTruth, DriveKind, DualWormArm};
+pub use hardware::{DualWormEmulator, RigSpec};
+pub use operator::{HandleState, PathView, VirtualOperator};
+pub use truth::{MotionTruth, TruthRecorder, MOTION_EPS_RAD};
 
 #[cfg(test)]
 mod physics_tests;

@@ -1,0 +1,167 @@
+//! `[safety]`: the controller-side watchdog's limits, with defaults chosen for this host.
+
+use crate::error::ScenarioError;
+use crate::validate::invalid;
+use serde::{Deserialize, Serialize};
+
+/// `[safety]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SafetyConfig {
+    /// Cycles without a new sensor sequence number before `sensor_stale` latches. The default
+    /// (20 at 1 kHz = 20 ms) rides out this machine's 3-6 ms hypervisor stalls of the plant
+    /// (MACHINE-NOTES.md); a plant that dies is seen at once (its process is watched).
+    #[serde(default = "default_stale_cycles")]
+    pub sensor_stale_cycles: u32,
+    /// Invalid sensor frames in a row before `invalid_frame` latches.
+    #[serde(default = "default_invalid_limit")]
+    pub invalid_frame_limit: u32,
+    /// Deadline compliance.
+    #[serde(default)]
+    pub deadline: DeadlineConfig,
+    /// Joint, torque and tracking limits.
+    #[serde(default)]
+    pub limits: LimitsConfig,
+    /// The dead-man's handle; absent for rigs without one.
+    #[serde(default)]
+    pub handle: Option<HandleConfig>,
+}
+
+/// `[safety.deadline]`: N misses in a row or more than M in a window latch `deadline_fault`.
+/// A cycle misses when its command is late or releases were skipped before it, so one
+/// hypervisor stall (3-6 ms here) is one or two misses at any rate.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DeadlineConfig {
+    /// Misses in a row that latch (default 4: a stall gives at most 2).
+    #[serde(default = "default_consecutive")]
+    pub max_consecutive: u32,
+    /// More misses than this within the window latch (default 50, i.e. 5 %: this host misses
+    /// 0.1-1 % of 1 kHz deadlines under load, MACHINE-NOTES.md).
+    #[serde(default = "default_in_window")]
+    pub max_in_window: u32,
+    /// The window, in cycles (default 1000; at most 4096).
+    #[serde(default = "default_window")]
+    pub window_cycles: u32,
+}
+
+impl Default for DeadlineConfig {
+    fn default() -> Self {
+        Self {
+            max_consecutive: default_consecutive(),
+            max_in_window: default_in_window(),
+            window_cycles: default_window(),
+        }
+    }
+}
+
+/// `[safety.limits]`: absent entries are not checked.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LimitsConfig {
+    /// Lowest joint angles (rad).
+    pub q_min: Option<[f64; 2]>,
+    /// Highest joint angles (rad).
+    pub q_max: Option<[f64; 2]>,
+    /// Largest |q'| (rad/s).
+    pub dq_max: Option<[f64; 2]>,
+    /// Largest |tau| commanded (N m).
+    pub tau_max: Option<[f64; 2]>,
+    /// Largest tip tracking error (m).
+    pub tracking_error_max_m: Option<f64>,
+}
+
+/// `[safety.handle]`: no motion while the dead-man switch is open or |F_u| < f_u_min; an alarm
+/// and no guided motion while |F_u| > f_u_alarm.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct HandleConfig {
+    /// F_u,min (N) of 000 eq. (2).
+    pub f_u_min: f64,
+    /// The maximum allowable force (N).
+    pub f_u_alarm: f64,
+}
+
+fn default_stale_cycles() -> u32 {
+    20
+}
+fn default_invalid_limit() -> u32 {
+    3
+}
+fn default_consecutive() -> u32 {
+    4
+}
+fn default_in_window() -> u32 {
+    50
+}
+fn default_window() -> u32 {
+    1000
+}
+
+impl Default for SafetyConfig {
+    fn default() -> Self {
+        Self {
+            sensor_stale_cycles: default_stale_cycles(),
+            invalid_frame_limit: default_invalid_limit(),
+            deadline: DeadlineConfig::default(),
+            limits: LimitsConfig::default(),
+            handle: None,
+        }
+    }
+}
+
+fn pair_ok(v: Option<[f64; 2]>, positive: bool) -> bool {
+    v.is_none_or(|p| p.iter().all(|x| x.is_finite() && (!positive || *x > 0.0)))
+}
+
+impl SafetyConfig {
+    /// Checks every value.
+    pub fn validate(&self, file: &str) -> Result<(), ScenarioError> {
+        if !(1..=100_000).contains(&self.sensor_stale_cycles) {
+            return Err(invalid(file, "safety.sensor_stale_cycles", self.sensor_stale_cycles, "must be 1..=100000 cycles"));
+        }
+        if !(1..=100_000).contains(&self.invalid_frame_limit) {
+            return Err(invalid(file, "safety.invalid_frame_limit", self.invalid_frame_limit, "must be 1..=100000 frames"));
+        }
+        let d = &self.deadline;
+        if d.max_consecutive == 0 {
+            return Err(invalid(file, "safety.deadline.max_consecutive", 0, "must be >= 1"));
+        }
+        if !(1..=4096).contains(&d.window_cycles) {
+            return Err(invalid(file, "safety.deadline.window_cycles", d.window_cycles, "must be 1..=4096 cycles"));
+        }
+        if d.max_in_window >= d.window_cycles {
+            return Err(invalid(file, "safety.deadline.max_in_window", d.max_in_window, "must be below window_cycles"));
+        }
+        let l = &self.limits;
+        for (field, v, positive) in [
+            ("safety.limits.q_min", l.q_min, false),
+            ("safety.limits.q_max", l.q_max, false),
+            ("safety.limits.dq_max", l.dq_max, true),
+            ("safety.limits.tau_max", l.tau_max, true),
+        ] {
+            if !pair_ok(v, positive) {
+                return Err(invalid(file, field, format!("{v:?}"), if positive { "must be two finite numbers > 0" } else { "must be two finite numbers" }));
+            }
+        }
+        if let (Some(lo), Some(hi)) = (l.q_min, l.q_max) {
+            if lo[0] >= hi[0] || lo[1] >= hi[1] {
+                return Err(invalid(file, "safety.limits.q_min/q_max", format!("{lo:?} / {hi:?}"), "q_min must be below q_max for each joint"));
+            }
+        }
+        if let Some(e) = l.tracking_error_max_m {
+            if !(e.is_finite() && e > 0.0) {
+                return Err(invalid(file, "safety.limits.tracking_error_max_m", e, "must be a finite number > 0 m"));
+            }
+        }
+        if let Some(h) = &self.handle {
+            if !(h.f_u_min.is_finite() && h.f_u_min >= 0.0) {
+                return Err(invalid(file, "safety.handle.f_u_min", h.f_u_min, "must be a finite number >= 0 N"));
+            }
+            if !(h.f_u_alarm.is_finite() && h.f_u_alarm > h.f_u_min) {
+                return Err(invalid(file, "safety.handle.f_u_alarm", h.f_u_alarm, "must be a finite number above f_u_min (N)"));
+            }
+        }
+        Ok(())
+    }
+}

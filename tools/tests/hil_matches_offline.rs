@@ -1,0 +1,93 @@
+//! The same scenario run through the real daemons (controller and plant-emulator as separate
+//! processes over iceoryx2, `tools::launcher::run`) and offline (`armloop simulate`'s
+//! lockstep) gives tracking standard deviations within 10 % of each other: an offline result
+//! and a HIL result differ only by timing.
+//!
+//! The daemons are found through `ARMLOOP_BIN_DIR`, else `target/release` or `target/debug`
+//! of this workspace (build them first: `cargo build --release`). The run uses the arm name
+//! `h3hil`, never `arm0`.
+
+use scenarios::Scenario;
+use std::path::PathBuf;
+use tools::reproduce::rows::{self, mean_std, window};
+
+fn daemon_dir() -> PathBuf {
+    if let Some(d) = std::env::var_os("ARMLOOP_BIN_DIR") {
+        return PathBuf::from(d);
+    }
+    let target = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../target");
+    for profile in ["release", "debug"] {
+        let d = target.join(profile);
+        if d.join("controller").is_file() && d.join("plant-emulator").is_file() {
+            return d;
+        }
+    }
+    panic!("no controller/plant-emulator binaries under {}: run `cargo build --release` first or set ARMLOOP_BIN_DIR", target.display());
+}
+
+/// (x_std, y_std) of the tip error over the ellipse (after the 1 s hold), m.
+fn stds(dir: &std::path::Path) -> (f64, f64, usize) {
+    let r = rows::read(dir).unwrap();
+    let w: Vec<_> = window(&r, 1.0, 1.0 + core::f64::consts::TAU + 1e-6).collect();
+    let (_, sx) = mean_std(w.iter().map(|r| r.tip_error()[0]));
+    let (_, sy) = mean_std(w.iter().map(|r| r.tip_error()[1]));
+    (sx, sy, w.len())
+}
+
+#[test]
+fn hil_and_offline_tracking_std_agree_within_10_percent() {
+    let bins = daemon_dir();
+    // The launcher finds the daemons through this variable (set before any thread reads it).
+    std::env::set_var("ARMLOOP_BIN_DIR", &bins);
+    let base = std::env::temp_dir().join(format!("armloop-hil-offline-{}", std::process::id()));
+    std::fs::create_dir_all(&base).unwrap();
+    let mut s = Scenario::builtin("microbox-method2").unwrap();
+    s.arm_name = "h3hil".to_string();
+    let input = base.join("scenario.toml");
+    std::fs::write(&input, s.to_toml_string().unwrap()).unwrap();
+
+    let offline = base.join("offline");
+    std::fs::create_dir_all(&offline).unwrap();
+    tools::simulate::simulate_into(&s, "test", &offline).unwrap();
+    let (ox, oy, on) = stds(&offline);
+
+    // A run the controller's deadline watchdog cut short (a host stall, MACHINE-NOTES.md) says
+    // nothing about tracking: try again, at most three times.
+    let mut last = String::new();
+    for attempt in 1..=3 {
+        let dir = base.join(format!("hil-{attempt}"));
+        let outcome = tools::launcher::run(&tools::launcher::RunRequest {
+            scenario: Some(input.clone()),
+            duration_s: None,
+            out: Some(dir.clone()),
+        })
+        .unwrap();
+        let summary = outcome.summary.expect("the HIL run wrote no summary");
+        assert_eq!(summary.mode, "hil");
+        if summary.safety.fault.is_some() || outcome.failure.is_some() {
+            last = format!(
+                "attempt {attempt}: fault {:?}, failure {:?}",
+                summary.safety.fault, outcome.failure
+            );
+            eprintln!("{last}");
+            continue;
+        }
+        let (hx, hy, hn) = stds(&dir);
+        assert!(
+            hn + 20 >= on,
+            "the HIL run covered {hn} cycles of the ellipse, offline {on}"
+        );
+        eprintln!("offline std ({ox:.6}, {oy:.6}) m, HIL std ({hx:.6}, {hy:.6}) m");
+        assert!(
+            (hx - ox).abs() <= 0.10 * ox,
+            "x std: HIL {hx} vs offline {ox}"
+        );
+        assert!(
+            (hy - oy).abs() <= 0.10 * oy,
+            "y std: HIL {hy} vs offline {oy}"
+        );
+        std::fs::remove_dir_all(&base).ok();
+        return;
+    }
+    panic!("no complete HIL run in three attempts; last: {last}");
+}
