@@ -65,6 +65,10 @@ pub struct ControllerCycle {
     /// (dead-man's handle) freezes the reference where it is.
     ref_time_s: f64,
     last_t_s: Option<f64>,
+    /// Controlled stop: how long a fault holds before it brakes, and where it holds.
+    hold_before_brake_s: f64,
+    tau_max: Option<[f64; 2]>,
+    fault_hold: Option<(f64, Vec2)>,
     last: Option<SensorFrame>,
     last_used_sequence: u64,
     law_fault: bool,
@@ -86,6 +90,9 @@ impl ControllerCycle {
             period_s: s.timing.period_ns() as f64 * 1e-9,
             ref_time_s: 0.0,
             last_t_s: None,
+            hold_before_brake_s: s.safety.hold_before_brake_s,
+            tau_max: s.safety.limits.tau_max,
+            fault_hold: None,
             arm,
             last: None,
             last_used_sequence: 0,
@@ -127,6 +134,16 @@ impl ControllerCycle {
     /// The plant process died: latch the fault now (takes effect from this cycle on).
     pub fn peer_died(&mut self, now_ns: u64, events: &mut EventLog) {
         self.watchdog.sensor_mut().peer_died(now_ns, events);
+    }
+
+    /// An explicit re-arm is under way: tolerate the plant's latched brake for `frames` frames.
+    pub fn expect_rearm(&mut self, frames: u32) {
+        self.watchdog.sensor_mut().expect_rearm(frames);
+    }
+
+    /// The operator pressed stop: latch `operator_stop` (a controlled stop, then the brake).
+    pub fn operator_stop(&mut self, now_ns: u64, events: &mut EventLog) {
+        self.watchdog.sensor_mut().operator_stop(now_ns, events);
     }
 
     /// Takes this cycle's deadline outcome (`skipped` releases before it, `missed` its own
@@ -191,7 +208,7 @@ impl ControllerCycle {
         };
         let q = Vec2::new(used.q[0], used.q[1]);
         if verdict == SensorVerdict::Fault || permission == Permission::Brake || self.law_fault {
-            return self.braking(q, x_ref, Some(&used), fresh);
+            return self.safe_stop(t_s, q, x_ref, &used, fresh);
         }
         if let Law::ReedmanGuided(g) = &mut self.law {
             // 000: the law reads the whole frame (gauges, currents, handle) and commands the
@@ -248,7 +265,7 @@ impl ControllerCycle {
                 let x = self.arm.forward(q);
                 let error = (x_ref - x).norm();
                 if self.watchdog.after_law(permission, q, input.dq, out.tau, error, now_ns, events) == Permission::Brake {
-                    return self.braking(q, x_ref, Some(&used), fresh);
+                    return self.safe_stop(t_s, q, x_ref, &used, fresh);
                 }
                 let act = self.actuator.command(out.tau);
                 CycleOutput {
@@ -289,6 +306,59 @@ impl ControllerCycle {
                 });
                 self.braking(q, x_ref, Some(&used), fresh)
             }
+        }
+    }
+
+    /// After a latched fault: hold where the arm was for `hold_before_brake_s` if the sensors
+    /// are still trustworthy (torque clamped to the limits), then brake.
+    fn safe_stop(&mut self, t_s: f64, q: Vec2, x_ref: Vec2, used: &SensorFrame, fresh: bool) -> CycleOutput {
+        let sensor_fault = matches!(
+            self.fault(),
+            Some("sensor_stale" | "invalid_frame" | "sequence_gap" | "plant_braked") | None
+        );
+        let (since, q_hold) = *self.fault_hold.get_or_insert((t_s, q));
+        if sensor_fault || t_s - since >= self.hold_before_brake_s {
+            return self.braking(q, x_ref, Some(used), fresh);
+        }
+        let input = LawInput {
+            t_s,
+            q,
+            dq: self.estimator.estimate(),
+            reference: Reference::Joint(crate::joint_reference::JointRef {
+                q: q_hold,
+                dq: Vec2::zeros(),
+                ddq: Vec2::zeros(),
+            }),
+        };
+        let Ok(out) = self.law.step(&input, self.period_s) else {
+            return self.braking(q, x_ref, Some(used), fresh);
+        };
+        let mut tau = out.tau;
+        if let Some(max) = self.tau_max {
+            for i in 0..2 {
+                tau[i] = tau[i].clamp(-max[i], max[i]);
+            }
+        }
+        if !tau.iter().all(|v| v.is_finite()) {
+            return self.braking(q, x_ref, Some(used), fresh);
+        }
+        let act = self.actuator.command(tau);
+        CycleOutput {
+            tau,
+            mode: act.mode,
+            motor: act.motor,
+            flags: command_flags::ENABLE,
+            q,
+            dq: input.dq,
+            q_ref: q_hold,
+            x: self.arm.forward(q),
+            x_ref: self.arm.forward(q_hold),
+            pointer: [0.0; 2],
+            sensor_sequence: used.header.sequence,
+            sensor_status: used.status,
+            sensor_sample_ns: used.header.sample_time_ns,
+            round_trip_ns: used.round_trip_ns,
+            fresh,
         }
     }
 

@@ -20,6 +20,9 @@ struct Cli {
     /// Run folder for telemetry.csv and controller-report.json.
     #[arg(long)]
     out: Option<PathBuf>,
+    /// Release a brake the plant latched under a previous controller (explicit re-arm).
+    #[arg(long)]
+    rearm: bool,
     /// Fault injection: from this cycle on, send commands with a NaN torque.
     #[arg(long, hide = true)]
     inject_nan_command_after: Option<u64>,
@@ -36,6 +39,7 @@ fn run(cli: Cli) -> Result<bool, ControllerError> {
     let stop = armloop_rt::install_termination_flag()?;
     let inject = FaultInjection {
         nan_command_after_cycles: cli.inject_nan_command_after,
+        rearm: cli.rearm,
     };
     let report = run_controller_with(&scenario, &file, cli.out.as_deref(), &stop, &inject)?;
     if let Some(dir) = &cli.out {

@@ -97,7 +97,13 @@ pub fn run_controller(
 pub struct FaultInjection {
     /// From this cycle on, every command carries a NaN torque (the plant must reject them).
     pub nan_command_after_cycles: Option<u64>,
+    /// Explicit re-arm: the first commands carry `REARM`, releasing a brake the plant latched
+    /// under a previous controller (event `rearmed`).
+    pub rearm: bool,
 }
+
+/// Cycles that carry `REARM` after a `--rearm` start.
+const REARM_CYCLES: u64 = 10;
 
 /// [`run_controller`] with deliberate faults.
 pub fn run_controller_with(
@@ -186,6 +192,27 @@ pub fn run_controller_with(
         peer.watch(f.header.sender_pid);
     }
     let my_pid = std::process::id();
+    // SIGUSR1 is the operator's stop button: a controlled stop, latched, reported.
+    let operator_stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    signal_hook::flag::register(signal_hook::consts::SIGUSR1, std::sync::Arc::clone(&operator_stop))
+        .map_err(armloop_rt::RtError::Signals)?;
+    if inject.rearm {
+        cycle.expect_rearm(REARM_CYCLES as u32 + 10);
+        events.push(armloop_rt::Event {
+            t_ns: clock.now_ns(),
+            source: "controller",
+            kind: "rearmed",
+            reason: "started with --rearm: the first commands release a brake the plant latched",
+            value: 0.0,
+        });
+    }
+    // Frames that queued up during the set-up above (mlockall, threads, services: several ms,
+    // more than the subscriber buffer holds at 10 kHz) were not lost in the loop: start the
+    // loop from the newest one, so the sequence-gap watchdog counts only the loop's gaps.
+    let mut first = first;
+    while let Ok(Some(s)) = sensors.receive() {
+        first = Some(*s.payload());
+    }
     let mut pending = first;
     let mut sequence = 0u64;
     let mut cycles = 0u64;
@@ -225,6 +252,9 @@ pub fn run_controller_with(
             if peer.is_dead() && cycle.fault().is_none() {
                 cycle.peer_died(read_ns, &mut events);
             }
+            if operator_stop.load(std::sync::atomic::Ordering::Relaxed) && cycle.fault().is_none() {
+                cycle.operator_stop(read_ns, &mut events);
+            }
             // 2. Safety, law.
             let t_s = (release.release_ns - t0) as f64 * 1e-9;
             let out = cycle.step(t_s, read_ns, newest.as_ref(), &mut events);
@@ -237,6 +267,9 @@ pub fn run_controller_with(
             cmd.header.echo_sequence = out.sensor_sequence;
             cmd.header.echo_sample_time_ns = out.sensor_sample_ns;
             cmd.flags = out.flags;
+            if inject.rearm && cycles < REARM_CYCLES && out.flags & command_flags::ENABLE != 0 {
+                cmd.flags |= command_flags::REARM;
+            }
             cmd.tau = [out.tau[0], out.tau[1]];
             if inject.nan_command_after_cycles.is_some_and(|n| cycles >= n) {
                 cmd.tau[0] = f64::NAN;
@@ -287,7 +320,8 @@ pub fn run_controller_with(
             if let Some(p) = telemetry_pub.as_ref() {
                 let _ = p.send_copy(tf);
             }
-            if cycle.fault().is_some() {
+            // A latched fault ends the run once the controlled stop reached the brake.
+            if cycle.fault().is_some() && out.flags & command_flags::BRAKE != 0 {
                 break "fault";
             }
         }

@@ -23,6 +23,8 @@ pub struct SensorWatchdog {
     invalid_limit: u32,
     last_sequence: u64,
     last_observed: u64,
+    gap_to_report: u64,
+    rearm_grace: u32,
     cycles_without_new: u32,
     invalid_in_a_row: u32,
     fault: Option<&'static str>,
@@ -45,6 +47,8 @@ impl SensorWatchdog {
             invalid_limit: invalid_limit.max(1),
             last_sequence: 0,
             last_observed: 0,
+            gap_to_report: 0,
+            rearm_grace: 0,
             cycles_without_new: 0,
             invalid_in_a_row: 0,
             fault: None,
@@ -63,7 +67,9 @@ impl SensorWatchdog {
     /// the same cycle, which are not lost). Call for each frame in arrival order.
     pub fn observe_sequence(&mut self, sequence: u64) {
         if self.last_observed != 0 && sequence > self.last_observed + 1 {
-            self.frames_lost += sequence - self.last_observed - 1;
+            let lost = sequence - self.last_observed - 1;
+            self.frames_lost += lost;
+            self.gap_to_report += lost;
         }
         if sequence > self.last_observed {
             self.last_observed = sequence;
@@ -94,9 +100,29 @@ impl SensorWatchdog {
         self.latch("sensor_stale", "the plant process exited (no more sensor frames will come)", 0.0, now_ns, events);
     }
 
+    /// After an explicit re-arm, the plant still reports its latched brake for the frames it
+    /// sent before it saw `REARM`: tolerate that for `frames` fresh frames.
+    pub fn expect_rearm(&mut self, frames: u32) {
+        self.rearm_grace = frames;
+    }
+
+    /// The operator's stop: latched like any fault, but the sensors stay trustworthy, so the
+    /// cycle holds before it brakes.
+    pub fn operator_stop(&mut self, now_ns: u64, events: &mut EventLog) {
+        self.latch("operator_stop", "the operator stopped the arm (SIGUSR1)", 0.0, now_ns, events);
+    }
+
     /// Judges this cycle's newest received frame (`None`: nothing new arrived).
     pub fn check(&mut self, frame: Option<&SensorFrame>, now_ns: u64, events: &mut EventLog) -> SensorVerdict {
         if self.fault.is_some() {
+            return SensorVerdict::Fault;
+        }
+        // A gap in the sequence numbers means frames were lost on the way (a frozen reader's
+        // buffer overflowed): the data the law would act on is not continuous. Fault.
+        if self.gap_to_report > 0 {
+            let lost = self.gap_to_report as f64;
+            self.gap_to_report = 0;
+            self.latch("sequence_gap", "sensor frames missing from the sequence (lost)", lost, now_ns, events);
             return SensorVerdict::Fault;
         }
         let mut verdict = SensorVerdict::Held;
@@ -117,9 +143,14 @@ impl SensorWatchdog {
                     verdict = SensorVerdict::Fresh;
                     // The drive latched a brake of its own (our commands went stale or were
                     // rejected): stop too, rather than command into a held arm.
-                    if f.has(sensor_status::BRAKED)
-                        && (f.has(sensor_status::COMMAND_STALE) || f.has(sensor_status::INVALID_COMMANDS))
-                    {
+                    let latched = f.has(sensor_status::BRAKED)
+                        && (f.has(sensor_status::COMMAND_STALE) || f.has(sensor_status::INVALID_COMMANDS));
+                    if self.rearm_grace > 0 {
+                        self.rearm_grace -= 1;
+                        if !latched {
+                            self.rearm_grace = 0;
+                        }
+                    } else if latched {
                         self.latch("plant_braked", "the plant reports a latched brake (stale or invalid commands)", 0.0, now_ns, events);
                         return SensorVerdict::Fault;
                     }
@@ -186,6 +217,10 @@ mod tests {
         w.check(Some(&frame(3)), 0, &mut ev);
         w.check(Some(&frame(7)), 1, &mut ev);
         assert_eq!(w.frames_lost, 3, "4, 5, 6 never arrived; 2 was only superseded");
+        assert_eq!(w.check(Some(&frame(7)), 2, &mut ev), SensorVerdict::Fault);
+        assert_eq!(ev.events()[0].kind, "sequence_gap");
+        let mut w = SensorWatchdog::new(10, 2);
+        let mut ev = EventLog::with_capacity(8);
         let mut bad = frame(6);
         bad.q[0] = f64::NAN;
         assert_eq!(w.check(Some(&bad), 2, &mut ev), SensorVerdict::Held);

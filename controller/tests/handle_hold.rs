@@ -80,3 +80,36 @@ fn without_a_handle_configured_no_hand_is_needed() {
     assert!(c.reference_time_s() > 0.09);
     assert!(ev.events().is_empty());
 }
+
+#[test]
+fn a_latched_limit_fault_holds_where_the_arm_was_then_brakes() {
+    let mut s = Scenario::builtin("default").unwrap();
+    s.safety.limits = Default::default();
+    s.safety.limits.tau_max = Some([0.05, 0.05]);
+    s.safety.hold_before_brake_s = 0.1;
+    let mut c = ControllerCycle::from_scenario(&s).unwrap();
+    let mut ev = EventLog::with_capacity(16);
+    let mut fault_at = None;
+    let mut held = 0;
+    let mut q = s.plant.initial_q;
+    for k in 1..3000u64 {
+        q[0] -= 2e-4; // a plant falling behind the ellipse: the law asks for more and more torque
+        let mut f = frame(k, &s, false, 0.0);
+        f.q = q;
+        let out = c.step(k as f64 * 1e-3, k * 1_000_000, Some(&f), &mut ev);
+        if c.fault().is_some() {
+            let t0 = *fault_at.get_or_insert(k);
+            if k - t0 < 100 {
+                assert_eq!(out.flags & command_flags::ENABLE, command_flags::ENABLE, "cycle {k}: the hold is active");
+                assert!(out.tau.iter().all(|t| t.abs() <= 0.05), "cycle {k}: hold torque above the limit");
+                held += 1;
+            } else {
+                assert_eq!(out.flags & command_flags::BRAKE, command_flags::BRAKE, "cycle {k}: brakes after the hold");
+                assert_eq!(out.tau, arm_model::Vec2::zeros());
+            }
+        }
+    }
+    assert!(fault_at.is_some(), "the torque limit never tripped");
+    assert_eq!(held, 100, "0.1 s of hold at 1 kHz");
+    assert_eq!(ev.events()[0].kind, "limit_exceeded");
+}

@@ -174,6 +174,13 @@ impl CommandGuard {
         true
     }
 
+    /// Commands now come from a new controller process, which numbers its frames from 1:
+    /// forget the old sequence (a latched brake stays latched until it re-arms).
+    pub fn new_controller(&mut self) {
+        self.last_sequence = 0;
+        self.consecutive_invalid = 0;
+    }
+
     /// The controller's process exited: brake now (`command_stale`), without waiting for the
     /// timeout. Latched like any stale brake.
     pub fn peer_died(&mut self, now_ns: u64, events: &mut EventLog) {

@@ -165,6 +165,7 @@ pub fn run_driver_with<H: Hardware>(
     // A non-real-time thread watches the controller's process; the loop only reads a flag.
     let peer = armloop_rt::PeerWatch::start(&cfg.role)?;
     let my_pid = std::process::id();
+    let mut controller_pid = 0u32;
     hw.safe_stop();
     let end_reason = loop {
         if stop.is_raised() {
@@ -224,8 +225,14 @@ pub fn run_driver_with<H: Hardware>(
         let rx_ns = clock.now_ns();
         while let Ok(Some(sample)) = subscriber.receive() {
             let cmd = *sample.payload();
+            if cmd.header.sender_pid != 0 && cmd.header.sender_pid != controller_pid {
+                if controller_pid != 0 {
+                    guard.new_controller();
+                }
+                controller_pid = cmd.header.sender_pid;
+                peer.watch(controller_pid);
+            }
             if guard.on_command(&cmd, rx_ns, &mut events) {
-                peer.watch(cmd.header.sender_pid);
                 last_command_seq = cmd.header.sequence;
                 last_command_sample_ns = cmd.header.sample_time_ns;
                 if cmd.header.echo_sample_time_ns > 0 {

@@ -57,7 +57,11 @@ impl Frame for SensorFrame {
     const MAX_PUBLISHERS: usize = 1;
     const MAX_SUBSCRIBERS: usize = 4;
     const HISTORY: usize = 1;
-    const BUFFER: usize = 16;
+    /// 256 frames: 25.6 ms at 10 kHz. This host stalls a process for 3-10 ms every few hundred
+    /// ms (MACHINE-NOTES.md); with 16 (1.6 ms at 10 kHz) a stalled controller lost frames and
+    /// the sequence-gap watchdog faulted most 10 kHz runs. Frames superseded in one cycle are
+    /// observed, not lost.
+    const BUFFER: usize = 256;
 }
 
 impl Frame for CommandFrame {

@@ -31,13 +31,11 @@ impl PeerWatch {
         Ok(Self { shared })
     }
 
-    /// Watches `pid` from now on (the first non-zero pid wins; lock-free, allocation-free).
+    /// Watches `pid` from now on (lock-free, allocation-free). A new pid replaces the old one
+    /// (a new peer process took over) and clears `is_dead`.
     pub fn watch(&self, pid: u32) {
-        if pid != 0 {
-            let _ = self
-                .shared
-                .pid
-                .compare_exchange(0, pid, Ordering::AcqRel, Ordering::Relaxed);
+        if pid != 0 && self.shared.pid.swap(pid, Ordering::AcqRel) != pid {
+            self.shared.dead.store(false, Ordering::Release);
         }
     }
 
@@ -76,22 +74,39 @@ fn zombie_or_gone(pid: u32) -> bool {
     }
 }
 
-fn watch_loop(s: &Shared) {
-    let pid = loop {
-        if s.stop.load(Ordering::Acquire) {
-            return;
-        }
-        let pid = s.pid.load(Ordering::Acquire);
-        if pid != 0 {
-            break pid;
-        }
-        std::thread::sleep(Duration::from_millis(5));
-    };
+fn open_pidfd(pid: u32) -> i32 {
     // SAFETY: pidfd_open(2) takes a pid and flags and returns a new fd or -1.
-    let fd = unsafe { libc::syscall(libc::SYS_pidfd_open, pid as libc::pid_t, 0) } as i32;
-    loop {
-        if s.stop.load(Ordering::Acquire) {
-            break;
+    unsafe { libc::syscall(libc::SYS_pidfd_open, pid as libc::pid_t, 0) as i32 }
+}
+
+fn close_fd(fd: i32) {
+    if fd >= 0 {
+        // SAFETY: closing a pidfd this thread opened.
+        unsafe {
+            libc::close(fd);
+        }
+    }
+}
+
+fn watch_loop(s: &Shared) {
+    let mut watched = 0u32;
+    let mut fd = -1;
+    let mut reported = false;
+    while !s.stop.load(Ordering::Acquire) {
+        let pid = s.pid.load(Ordering::Acquire);
+        if pid == 0 {
+            std::thread::sleep(Duration::from_millis(5));
+            continue;
+        }
+        if pid != watched {
+            close_fd(fd);
+            fd = open_pidfd(pid);
+            watched = pid;
+            reported = false;
+        }
+        if reported {
+            std::thread::sleep(Duration::from_millis(5));
+            continue;
         }
         let died = if fd >= 0 {
             let mut pfd = libc::pollfd {
@@ -99,24 +114,20 @@ fn watch_loop(s: &Shared) {
                 events: libc::POLLIN,
                 revents: 0,
             };
-            // SAFETY: one valid pollfd; 100 ms timeout so that the thread can notice `stop`.
-            let rc = unsafe { libc::poll(&mut pfd, 1, 100) };
+            // SAFETY: one valid pollfd; a short timeout so that a new pid or `stop` is noticed.
+            let rc = unsafe { libc::poll(&mut pfd, 1, 20) };
             rc > 0
         } else {
             std::thread::sleep(Duration::from_millis(1));
             !alive(pid) || zombie_or_gone(pid)
         };
-        if died {
+        // Only report the death of the process still being watched.
+        if died && s.pid.load(Ordering::Acquire) == watched {
             s.dead.store(true, Ordering::Release);
-            break;
+            reported = true;
         }
     }
-    if fd >= 0 {
-        // SAFETY: closing the pidfd we opened.
-        unsafe {
-            libc::close(fd);
-        }
-    }
+    close_fd(fd);
 }
 
 #[cfg(test)]
@@ -135,5 +146,15 @@ mod tests {
         }
         assert!(w.is_dead(), "the watcher did not see the child exit");
         child.wait().unwrap();
+        // A new peer takes over: alive again until it dies too.
+        let mut second = std::process::Command::new("sleep").arg("0.2").spawn().unwrap();
+        w.watch(second.id());
+        assert!(!w.is_dead());
+        let t = std::time::Instant::now();
+        while !w.is_dead() && t.elapsed() < Duration::from_secs(5) {
+            std::thread::sleep(Duration::from_millis(5));
+        }
+        assert!(w.is_dead(), "the watcher did not follow the new peer");
+        second.wait().unwrap();
     }
 }

@@ -15,6 +15,8 @@ pub const BUILTIN_SCENARIOS: &[(&str, &str)] = &[
     ("suresh-pid-nominal", include_str!("../suresh-pid-nominal.toml")),
     ("suresh-matsuoka", include_str!("../suresh-matsuoka.toml")),
     ("reedman-pointer", include_str!("../reedman-pointer.toml")),
+    ("reedman-tangent", include_str!("../reedman-tangent.toml")),
+    ("reedman-single-worm", include_str!("../reedman-single-worm.toml")),
 ];
 
 /// (name, TOML text) of every shipped arm preset (`arm = "builtin:<name>"`).

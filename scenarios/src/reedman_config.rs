@@ -209,6 +209,9 @@ pub struct ReedmanConfig {
     pub v_d_max: f64,
     /// The maximum allowable force: above it an alarm event (N).
     pub f_u_alarm: f64,
+    /// The arm holds once |F_u| falls below F_u,min + this (N), so the drives have stopped
+    /// before |F_u| reaches F_u,min (and force noise cannot restart them).
+    pub hold_force_margin: f64,
     /// Eq. (1) gate: a joint may start moving once sgn-matching |tau_act| exceeds this (N m).
     pub gate_open_margin: f64,
     /// Eq. (1) gate: a moving joint stops when its matching |tau_act| falls below this (N m).
@@ -219,6 +222,9 @@ pub struct ReedmanConfig {
     pub laps: f64,
     /// The constant command on the following worm, signed by the motion direction (N m).
     pub follow_torque: f64,
+    /// The following worm's command ramps up to `follow_torque` over this time after start-up
+    /// and after every mode change (s); 0 = a step.
+    pub follow_ramp_s: f64,
     /// The nominal K_t that turns measured armature currents into motor torques (N m/A).
     pub torque_constant: f64,
     /// Limit on every commanded motor torque (N m).
@@ -462,6 +468,7 @@ pub fn validate_reedman(c: &ReedmanConfig, file: &str) -> Result<(), ScenarioErr
     if !(c.f_u_alarm.is_finite() && c.f_u_alarm >= c.f_u_max) {
         return Err(invalid(file, &format!("{at}.f_u_alarm"), c.f_u_alarm, &format!("must be >= f_u_max = {}", c.f_u_max)));
     }
+    non_negative(file, &format!("{at}.hold_force_margin"), c.hold_force_margin, "N")?;
     positive(file, &format!("{at}.gate_close_margin"), c.gate_close_margin, "N m")?;
     if !(c.gate_open_margin.is_finite() && c.gate_open_margin >= c.gate_close_margin) {
         return Err(invalid(file, &format!("{at}.gate_open_margin"), c.gate_open_margin, &format!("must be >= gate_close_margin = {}", c.gate_close_margin)));
@@ -471,6 +478,7 @@ pub fn validate_reedman(c: &ReedmanConfig, file: &str) -> Result<(), ScenarioErr
         return Err(invalid(file, &format!("{at}.laps"), c.laps, "must be in (0, 100]"));
     }
     non_negative(file, &format!("{at}.follow_torque"), c.follow_torque, "N m")?;
+    non_negative(file, &format!("{at}.follow_ramp_s"), c.follow_ramp_s, "s")?;
     positive(file, &format!("{at}.torque_constant"), c.torque_constant, "N m/A")?;
     positive(file, &format!("{at}.max_motor_torque"), c.max_motor_torque, "N m")?;
     if c.follow_torque > c.max_motor_torque {

@@ -25,6 +25,15 @@ pub struct SafetyConfig {
     /// The dead-man's handle; absent for rigs without one.
     #[serde(default)]
     pub handle: Option<HandleConfig>,
+    /// A latched fault that leaves the sensors trustworthy (limits, deadlines, an operator
+    /// stop) first holds the arm where it was for this long, then brakes (s). Faults of the
+    /// sensor channel brake at once. Default 0.1 s (ASSUMPTION: a controlled stop, as drives do).
+    #[serde(default = "default_hold_before_brake")]
+    pub hold_before_brake_s: f64,
+}
+
+fn default_hold_before_brake() -> f64 {
+    0.1
 }
 
 /// `[safety.deadline]`: N misses in a row or more than M in a window latch `deadline_fault`.
@@ -106,6 +115,7 @@ impl Default for SafetyConfig {
             deadline: DeadlineConfig::default(),
             limits: LimitsConfig::default(),
             handle: None,
+            hold_before_brake_s: default_hold_before_brake(),
         }
     }
 }
@@ -122,6 +132,9 @@ impl SafetyConfig {
         }
         if !(1..=100_000).contains(&self.invalid_frame_limit) {
             return Err(invalid(file, "safety.invalid_frame_limit", self.invalid_frame_limit, "must be 1..=100000 frames"));
+        }
+        if !(self.hold_before_brake_s.is_finite() && (0.0..=5.0).contains(&self.hold_before_brake_s)) {
+            return Err(invalid(file, "safety.hold_before_brake_s", self.hold_before_brake_s, "must be 0..=5 s"));
         }
         let d = &self.deadline;
         if d.max_consecutive == 0 {

@@ -195,3 +195,38 @@ pub fn events(report: &serde_json::Value, path: &str) -> Vec<(u64, String, Strin
         })
         .unwrap_or_default()
 }
+
+/// A daemon started by a test: SIGTERMed (then SIGKILLed) and reaped when dropped, so that a
+/// failing test leaves no process behind to disturb the next one.
+pub struct Daemon(pub std::process::Child);
+
+impl Daemon {
+    /// Its pid.
+    pub fn id(&self) -> u32 {
+        self.0.id()
+    }
+
+    /// SIGTERM, wait up to 5 s, SIGKILL if needed; returns the exit code.
+    pub fn stop(&mut self) -> Option<i32> {
+        kill(self.0.id(), libc::SIGTERM);
+        let start = std::time::Instant::now();
+        loop {
+            if let Ok(Some(st)) = self.0.try_wait() {
+                return st.code();
+            }
+            if start.elapsed() > std::time::Duration::from_secs(5) {
+                kill(self.0.id(), libc::SIGKILL);
+                return self.0.wait().ok().and_then(|s| s.code());
+            }
+            std::thread::sleep(std::time::Duration::from_millis(10));
+        }
+    }
+}
+
+impl Drop for Daemon {
+    fn drop(&mut self) {
+        if let Ok(None) = self.0.try_wait() {
+            self.stop();
+        }
+    }
+}

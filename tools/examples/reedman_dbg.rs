@@ -3,7 +3,9 @@ use hw_driver::{sensor_frame, CommandGuard, Decision, Hardware};
 use ipc_types::CommandFrame;
 use plant_emulator::dual_worm::DualWormEmulator;
 fn main() {
-    let s = scenarios::Scenario::builtin("reedman-pointer").unwrap();
+    let mut s = scenarios::Scenario::builtin("reedman-pointer").unwrap();
+    for a in std::env::args().skip(4) { let (k, v) = a.split_once('=').unwrap(); let f: f64 = v.parse().unwrap(); let c = s.controller.reedman.as_mut().unwrap(); match k { "kp" => { c.alpha.kp = [f;2]; c.beta.kp = [f;2]; } "kv" => { c.alpha.kv = [f;2]; c.beta.kv = [f;2]; } "ki" => { c.alpha.ki = [f;2]; c.beta.ki = [f;2]; } "follow" => c.follow_torque = f, "md" => s.plant.dual_worm.as_mut().unwrap().mesh_damping = f, "rigid" => s.plant.dual_worm.as_mut().unwrap().link_compliance = false, _ => panic!() } }
+    let t0: f64 = std::env::args().nth(3).map(|a| a.parse().unwrap()).unwrap_or(0.0);
     let args: Vec<String> = std::env::args().collect();
     let t_end: f64 = args.get(1).map(|a| a.parse().unwrap()).unwrap_or(3.0);
     let every: usize = args.get(2).map(|a| a.parse().unwrap()).unwrap_or(50);
@@ -26,7 +28,7 @@ fn main() {
         let out = cycle.step(k as f64 * 1e-3, tick + 250_000, Some(&f), &mut ev);
         let mut c = CommandFrame::zeroed(); c.header.sequence = k + 1; c.flags = out.flags; c.mode = out.mode as u32; c.motor = out.motor; c.pointer = out.pointer; c.header.sample_time_ns = tick;
         pending = Some(c);
-        if k as usize % every == 0 {
+        if k as usize % every == 0 && k as f64 * 1e-3 >= t0 {
             let a = hw.arm();
             for j in 0..2 {
                 let jt = a.joint(j);

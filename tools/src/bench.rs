@@ -289,7 +289,7 @@ pub fn ratios(runs: &[BenchRun]) -> Vec<Ratio> {
                     r.pingpong_one_core.round_trip_us,
                 )
             } else {
-                (r.sensor.round_trip_us, r.pingpong.round_trip_us.into())
+                (r.sensor.round_trip_us, r.pingpong.round_trip_us)
             }
         };
         out.push(ratio(
@@ -384,6 +384,11 @@ pub fn bench_scenario(
     // brake the plant and end a measurement early; the bench measures latency, not faults.
     let timeout = 50_000u64.div_ceil(req.period_us).clamp(3, 1000);
     s.plant.command_timeout_periods = Some(u32::try_from(timeout).unwrap_or(1000));
+    // ASSUMPTION (bench): the deadline watchdog counts but never latches, so a burst of misses
+    // (a host stall at 10 kHz) is measured and reported instead of ending the run.
+    s.safety.deadline.window_cycles = 4096;
+    s.safety.deadline.max_in_window = 4095;
+    s.safety.deadline.max_consecutive = u32::MAX;
     s.validate(&format!("bench scenario ({arm_name})"))?;
     Ok(s)
 }
@@ -401,7 +406,7 @@ fn run_armloop(
         reason: e.to_string(),
     })?;
     let text = format!(
-        "# armloop bench scenario: the default scenario at {} µs, {} trigger{}, {} s, FIFO {}.\n# ASSUMPTION (bench): sensor_stale_cycles = 20 ms of cycles, command timeout 50 ms (this host's hypervisor stalls).\n{}",
+        "# armloop bench scenario: the default scenario at {} µs, {} trigger{}, {} s, FIFO {}.\n# ASSUMPTION (bench): sensor_stale_cycles = 20 ms of cycles, command timeout 50 ms (this host's hypervisor stalls);\n# the deadline watchdog counts misses but does not latch (the bench reports them).\n{}",
         req.period_us,
         trigger.as_str(),
         if one_core { ", plant on the controller's CPU" } else { "" },

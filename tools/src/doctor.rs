@@ -366,7 +366,17 @@ pub fn run_checks(priority: u8, cpus: &[usize]) -> Vec<Check> {
         .or_else(|| cmdline_value(&cmdline, "isolcpus").and_then(parse_cpu_list))
         .unwrap_or_default();
     let nohz = parse_cpu_list(&read("/sys/devices/system/cpu/nohz_full")).unwrap_or_default();
-    out.push(judge_isolated(&isolated, &nohz, cpus));
+    // Isolate the loops' CPUs, but always leave one CPU for everything else (on a 2-CPU host:
+    // the controller's only).
+    let online_cpus = std::thread::available_parallelism()
+        .map(|n| n.get())
+        .unwrap_or(1);
+    let mut to_isolate: Vec<usize> = cpus.to_vec();
+    to_isolate.dedup();
+    if to_isolate.len() >= online_cpus {
+        to_isolate.truncate(online_cpus.saturating_sub(1).max(1));
+    }
+    out.push(judge_isolated(&isolated, &nohz, &to_isolate));
     out.push(
         match std::fs::OpenOptions::new().write(true).open("/dev/cpu_dma_latency") {
             Ok(_) => check("/dev/cpu_dma_latency", Level::Ok, "writable: the daemons hold it at 0 µs while running (idle CPUs keep polling)", ""),

@@ -233,6 +233,10 @@ pub fn run(req: &RunRequest) -> Result<RunOutcome, ToolError> {
             reason: e.to_string(),
         })?;
         run_dir::write(&dir, "summary.json", &text)?;
+        // The latency plots of `armloop report` (issue 6); a failure here only warns.
+        if let Err(e) = crate::report::build(&dir) {
+            eprintln!("armloop: no timing plots for {}: {e}", dir.display());
+        }
     }
     Ok(RunOutcome {
         dir,

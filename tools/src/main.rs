@@ -44,10 +44,10 @@ enum Command {
         #[arg(long)]
         out: Option<PathBuf>,
     },
-    /// Reproduce the experiments of papers 002 (Micro-Box) and 001 (Suresh): table beside the
-    /// papers' numbers, PNG plots, reproduction.json.
+    /// Reproduce the experiments of papers 002 (Micro-Box), 001 (Suresh) and 000 (Reedman,
+    /// the dual-worm arm): table beside the papers' numbers, PNG plots, reproduction.json.
     Reproduce {
-        /// Which paper: microbox, suresh or all.
+        /// Which paper: microbox, suresh, reedman or all.
         which: tools::reproduce::Which,
         /// Output folder (default: runs/reproduce-<UTC timestamp>/).
         #[arg(long)]

@@ -177,20 +177,27 @@ impl WormJoint {
     }
 
     /// One physics sub-step of `dt` with the link applying `tau_link` (N m) to the wheel.
+    /// The contact dampers act on the wheel's own rate implicitly (they may be strong against
+    /// the light wheel); everything else is semi-implicit Euler.
     pub fn step(&mut self, tau_link: f64, dt: f64) {
         let (th, dth) = (self.theta, self.rate);
-        let mut on_wheel = 0.0;
+        let mut explicit = 0.0;
+        let mut damping = 0.0;
         for (k, w) in self.worms[..self.count].iter_mut().enumerate() {
             let tau = self
                 .mesh
                 .wheel_torque(w.at_wheel() - th, w.rate / w.reduction - dth);
             self.mesh_torque[k] = tau;
-            on_wheel += tau;
+            if tau != 0.0 {
+                // In contact: tau = spring + D (p' - th'); keep D th' for the implicit part.
+                explicit += tau + self.mesh.damping * dth;
+                damping += self.mesh.damping;
+            }
             w.motor.step(w.rate, dt);
             w.advance(tau / self.r_theta, dt);
         }
-        let acc = (on_wheel + tau_link - self.damping * dth) / self.inertia;
-        self.rate += dt * acc;
+        let h = dt / self.inertia;
+        self.rate = (dth + h * (explicit + tau_link - self.damping * dth)) / (1.0 + h * damping);
         self.theta += dt * self.rate;
     }
 }

@@ -4,7 +4,10 @@
 //! own numbers, PNG plots per run, and `reproduction.json`.
 
 pub mod microbox;
+pub mod reedman;
+pub mod reedman_plots;
 pub mod reedman_run;
+pub mod reedman_static;
 pub mod rows;
 pub mod runner;
 pub mod suresh;
@@ -19,6 +22,8 @@ use std::process::ExitCode;
 pub enum Which {
     Microbox,
     Suresh,
+    /// 000: the dual-worm arm (guided circle, static test, reversals, safety counters).
+    Reedman,
     All,
 }
 
@@ -31,6 +36,8 @@ pub struct Reproduction {
     pub microbox: Option<microbox::MicroboxResult>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub suresh: Option<suresh::SureshResult>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub reedman: Option<reedman::ReedmanResult>,
 }
 
 /// Runs the experiments into `out` and writes `reproduction.json` there.
@@ -46,6 +53,9 @@ pub fn reproduce(which: Which, out: &Path, hil: bool) -> Result<Reproduction, To
             .transpose()?,
         suresh: matches!(which, Which::Suresh | Which::All)
             .then(|| suresh::reproduce(out, hil))
+            .transpose()?,
+        reedman: matches!(which, Which::Reedman | Which::All)
+            .then(|| reedman::reproduce(out, hil))
             .transpose()?,
     };
     let text = serde_json::to_string_pretty(&r).map_err(|e| ToolError::File {
@@ -109,6 +119,9 @@ pub fn render(r: &Reproduction, dir: &str) -> String {
             "  Matsuoka S1 (SEEDS-SPEC: 1.121 Hz)  knee {:.4} Hz, amplitude {:.3} rad; oscillator {:.4} Hz, amplitude {:.3} rad\n",
             mt.frequency_hz, mt.amplitude_rad, mt.reference_frequency_hz, mt.reference_amplitude_rad
         );
+    }
+    if let Some(re) = &r.reedman {
+        s += &reedman::render(re);
     }
     s
 }

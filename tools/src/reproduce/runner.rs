@@ -11,6 +11,9 @@ use std::path::Path;
 /// The arm name of reproduction runs through the daemons.
 pub const HIL_ARM_NAME: &str = "repro";
 
+/// HIL runs of one scenario tried before giving up.
+pub const HIL_ATTEMPTS: u32 = 3;
+
 /// Runs the built-in scenario `name` into `dir` and returns its telemetry.
 pub fn run(name: &str, dir: &Path, hil: bool) -> Result<(Scenario, Vec<Row>), ToolError> {
     let mut scenario = Scenario::builtin(name)?;
@@ -25,12 +28,29 @@ pub fn run(name: &str, dir: &Path, hil: bool) -> Result<(Scenario, Vec<Row>), To
             file: input.display().to_string(),
             reason: e.to_string(),
         })?;
-        let outcome = launcher::run(&RunRequest {
-            scenario: Some(input),
-            duration_s: None,
-            out: Some(dir.to_path_buf()),
-        })?;
-        if let Some(f) = outcome.failure {
+        // A run cut short by a latched fault (e.g. the deadline watchdog after a host stall,
+        // MACHINE-NOTES.md) measures nothing about tracking: try again, at most three times.
+        let mut failure = None;
+        for attempt in 1..=HIL_ATTEMPTS {
+            let outcome = launcher::run(&RunRequest {
+                scenario: Some(input.clone()),
+                duration_s: None,
+                out: Some(dir.to_path_buf()),
+            })?;
+            match outcome.failure {
+                None => {
+                    failure = None;
+                    break;
+                }
+                Some(f) => {
+                    eprintln!(
+                        "armloop: {name}: HIL attempt {attempt} of {HIL_ATTEMPTS} failed: {f}"
+                    );
+                    failure = Some(f);
+                }
+            }
+        }
+        if let Some(f) = failure {
             return Err(ToolError::RunFailed(format!("{name}: {f}")));
         }
     } else {

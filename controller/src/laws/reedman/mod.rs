@@ -24,7 +24,7 @@ pub use gate::DirectionGate;
 pub use monitor::{HandleEvents, HandleMonitor};
 pub use path::GuidedCircle;
 pub use pointer::cone_pointer;
-pub use unwinding::{JointDemand, JointMeasurement, Mode, UnwindingLaw};
+pub use unwinding::{JointDemand, JointMeasurement, Mode, UnwindingLaw, UnwindingSettings};
 pub use velocity_law::VelocityLaw;
 pub use worm_model::WormJointModel;
 
@@ -105,6 +105,7 @@ pub struct ReedmanGuided {
     law: UnwindingLaw,
     arm: Arm,
     path_accel: f64,
+    hold_margin: f64,
     torque_constant: f64,
     laps: f64,
     s: f64,
@@ -128,17 +129,21 @@ impl ReedmanGuided {
                 v_max: c.v_d_max,
             },
             gate: DirectionGate::new(c.gate_open_margin, c.gate_close_margin),
-            monitor: HandleMonitor::new(c.f_u_min, c.f_u_alarm),
+            monitor: HandleMonitor::new(c.f_u_min, c.f_u_alarm, c.hold_force_margin),
             law: UnwindingLaw::new(
                 WormJointModel::new(&c.model),
                 c.alpha.clone(),
                 c.beta.clone(),
-                c.follow_torque,
-                c.max_motor_torque,
-                c.single_worm,
+                UnwindingSettings {
+                    follow_torque: c.follow_torque,
+                    follow_ramp_s: c.follow_ramp_s,
+                    max_torque: c.max_motor_torque,
+                    single_worm: c.single_worm,
+                },
             ),
             arm: arm.clone(),
             path_accel: c.path_accel,
+            hold_margin: c.hold_force_margin,
             torque_constant: c.torque_constant,
             laps: c.laps,
             s: 0.0,
@@ -175,6 +180,12 @@ impl ReedmanGuided {
         &self.monitor
     }
 
+    /// The signs of the joints' motion leaving `s`, or at the end of the path those of the
+    /// motion that reached it.
+    fn direction(&self, s: f64, at_end: bool) -> Result<[f64; 2], IkError> {
+        self.path.direction(if at_end { s - 2e-9 } else { s })
+    }
+
     /// One cycle of `dt` seconds.
     pub fn step(&mut self, input: &ReedmanInput, dt: f64) -> Result<ReedmanOutput, IkError> {
         if !self.started {
@@ -190,10 +201,14 @@ impl ReedmanGuided {
             direction_blocked: false,
         };
         let at_end = self.s >= s_end - 1e-12;
-        // The signs of the motion to come, and the gate of eq. (1) on the gauges.
-        let sigma = if at_end { [0.0; 2] } else { self.path.direction(self.s)? };
-        let user = input.deadman_closed && force >= self.speed.f_min;
+        // The signs of the motion to come (at the end: of the motion that got there), and the
+        // gate of eq. (1) on the gauges, per joint.
+        let sigma = self.direction(self.s, at_end)?;
+        // No motion without the user: the dead-man switch closed and |F_u| at least F_u,min,
+        // with a margin so that the drives have stopped before |F_u| reaches F_u,min.
+        let user = input.deadman_closed && force >= self.speed.f_min + self.hold_margin;
         let directions = self.gate.check(sigma, [input.tau_act[0], input.tau_act[1]]);
+        let joint_ok = self.gate.joints();
         let blocked = user && !directions && !at_end;
         events.direction_blocked = blocked && !self.was_blocked;
         self.was_blocked = blocked;
@@ -214,6 +229,7 @@ impl ReedmanGuided {
         let s_ddot = ((self.s_dot - previous) / dt).clamp(-self.path_accel, self.path_accel);
         self.s = s_new;
         let moving = self.s_dot > 0.0;
+        let at_end_now = self.s >= s_end - 1e-12;
 
         // Joint demands: q_d = IK(P(s)), q_d' = J^-1 P' s', q_d'' = J^-1 (P'' s'^2 + P' s'' - J' q_d').
         let pj = self.path.joint(self.s)?;
@@ -226,14 +242,18 @@ impl ReedmanGuided {
             .try_inverse()
             .map(|j_inv| j_inv * acc)
             .unwrap_or_else(Vec2::zeros);
-        let sigma_now = if at_end { [0.0; 2] } else { self.path.direction(self.s)? };
+        let sigma_now = self.direction(self.s, at_end_now)?;
         let mut motor = [0.0; 4];
         for n in 0..2 {
+            // Joint n is driven while eq. (1) holds for it and the user is there: along the
+            // advancing path, or catching up with a path that stopped (a joint that just
+            // reached its reversal point waits for the gate of its new direction).
+            let lagging = sigma_now[n] * (pj.q[n] - input.q[n]) > 0.0;
             let demand = JointDemand {
                 q: pj.q[n],
                 dq: dq_d[n],
                 ddq: ddq_d[n],
-                moving,
+                moving: user && joint_ok[n] && sigma_now[n] == sigma[n] && (moving || lagging),
             };
             let m = JointMeasurement {
                 q: input.q[n],
@@ -255,7 +275,7 @@ impl ReedmanGuided {
         }
         Ok(ReedmanOutput {
             motor,
-            pointer: if at_end { Vec2::zeros() } else { self.pointer },
+            pointer: if at_end_now { Vec2::zeros() } else { self.pointer },
             q_ref: pj.q,
             x_ref: self.path.point(self.s),
             progress: self.s - self.s_start,

@@ -1,6 +1,8 @@
 //! The handle monitor of 000 Sec. 3 and 7: the dead-man switch, the minimum force F_u,min
 //! below which nothing moves, and the maximum allowable force above which an alarm is
-//! raised. It reports each transition once, as an event kind for the controller's EventLog.
+//! raised. It reports each transition once, as an event kind for the controller's EventLog;
+//! a force must come back by `band` past its threshold before the same event can repeat
+//! (so sensor noise at the threshold does not flood the log).
 
 /// Transitions seen this cycle (each true once, on the edge).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -18,6 +20,7 @@ pub struct HandleEvents {
 pub struct HandleMonitor {
     f_min: f64,
     f_alarm: f64,
+    band: f64,
     closed: bool,
     below: bool,
     over: bool,
@@ -26,12 +29,13 @@ pub struct HandleMonitor {
 }
 
 impl HandleMonitor {
-    /// A monitor with F_u,min and the alarm force (N); the handle counts as released and
-    /// unloaded until seen otherwise.
-    pub fn new(f_min: f64, f_alarm: f64) -> Self {
+    /// A monitor with F_u,min, the alarm force and the re-arm band (N); the handle counts as
+    /// released and unloaded until seen otherwise.
+    pub fn new(f_min: f64, f_alarm: f64, band: f64) -> Self {
         Self {
             f_min,
             f_alarm,
+            band: band.max(0.0),
             closed: false,
             below: true,
             over: false,
@@ -46,8 +50,16 @@ impl HandleMonitor {
 
     /// One cycle with the switch state and |F_u| (N).
     pub fn update(&mut self, deadman_closed: bool, force: f64) -> HandleEvents {
-        let below = !(force >= self.f_min);
-        let over = force > self.f_alarm;
+        let below = if self.below {
+            !(force >= self.f_min + self.band)
+        } else {
+            !(force >= self.f_min)
+        };
+        let over = if self.over {
+            force > self.f_alarm - self.band
+        } else {
+            force > self.f_alarm
+        };
         let ev = HandleEvents {
             deadman_released: self.closed && !deadman_closed,
             force_below_min: deadman_closed && below && !self.below,
@@ -69,17 +81,21 @@ mod tests {
 
     #[test]
     fn each_transition_is_reported_once() {
-        let mut m = HandleMonitor::new(5.0, 30.0);
+        let mut m = HandleMonitor::new(5.0, 30.0, 1.0);
         assert_eq!(m.update(true, 10.0), HandleEvents::default());
         assert!(m.update(true, 31.0).force_over_max);
         assert_eq!(m.update(true, 35.0), HandleEvents::default());
         assert!(m.alarm());
+        assert_eq!(m.update(true, 29.5), HandleEvents::default(), "still over: within the band");
         assert!(!m.update(true, 20.0).force_over_max);
         assert!(m.update(true, 4.0).force_below_min);
         assert_eq!(m.update(true, 3.0), HandleEvents::default());
+        // Noise around F_u,min does not repeat the event until |F_u| came back above 6 N.
+        assert_eq!(m.update(true, 5.5), HandleEvents::default());
+        assert_eq!(m.update(true, 4.9), HandleEvents::default());
         m.update(true, 10.0);
         assert!(m.update(false, 0.0).deadman_released);
         assert_eq!(m.update(false, 0.0), HandleEvents::default());
-        assert_eq!(m.over_max_cycles, 2);
+        assert_eq!(m.over_max_cycles, 3);
     }
 }

@@ -81,38 +81,44 @@ pub struct JointCommand {
     pub clamped: bool,
 }
 
+/// How the law drives the worms beyond the paper's equations (every one an ASSUMPTION).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct UnwindingSettings {
+    /// The following worm's constant command (N m), signed by the direction of motion.
+    pub follow_torque: f64,
+    /// The following worm's command ramps to its constant over this time (s) after a mode
+    /// change or start-up, so it closes on the wheel without a blow that a self-locking worm
+    /// would freeze in as a squeeze.
+    pub follow_ramp_s: f64,
+    /// Limit on every motor torque (N m).
+    pub max_torque: f64,
+    /// The single-worm baseline law.
+    pub single_worm: bool,
+}
+
 /// The per-joint PID states and settings.
 #[derive(Debug, Clone, PartialEq)]
 pub struct UnwindingLaw {
     model: WormJointModel,
     alpha: UnwindingGains,
     beta: UnwindingGains,
-    follow_torque: f64,
-    max_torque: f64,
-    single_worm: bool,
+    set: UnwindingSettings,
     integral: [f64; 2],
     mode: [Mode; 2],
+    follow: [f64; 2],
 }
 
 impl UnwindingLaw {
     /// The law on `model` with the gains of both modes.
-    pub fn new(
-        model: WormJointModel,
-        alpha: UnwindingGains,
-        beta: UnwindingGains,
-        follow_torque: f64,
-        max_torque: f64,
-        single_worm: bool,
-    ) -> Self {
+    pub fn new(model: WormJointModel, alpha: UnwindingGains, beta: UnwindingGains, set: UnwindingSettings) -> Self {
         Self {
             model,
             alpha,
             beta,
-            follow_torque,
-            max_torque,
-            single_worm,
+            set,
             integral: [0.0; 2],
             mode: [Mode::BetaUnwinding; 2],
+            follow: [0.0; 2],
         }
     }
 
@@ -125,8 +131,18 @@ impl UnwindingLaw {
     pub fn joint(&mut self, n: usize, sign: f64, d: &JointDemand, m: &JointMeasurement, dt: f64) -> JointCommand {
         let n = n.min(1);
         let mode = Mode::for_direction(sign, self.mode[n]);
+        if mode != self.mode[n] {
+            // The other worm follows now: its command starts from zero.
+            self.follow[n] = 0.0;
+        }
         self.mode[n] = mode;
         let s = mode.sign();
+        let step = if self.set.follow_ramp_s > 0.0 {
+            self.set.follow_torque * dt / self.set.follow_ramp_s
+        } else {
+            self.set.follow_torque
+        };
+        self.follow[n] = (self.follow[n] + step).min(self.set.follow_torque);
         let g = match mode {
             Mode::AlphaUnwinding => &self.alpha,
             Mode::BetaUnwinding => &self.beta,
@@ -135,32 +151,32 @@ impl UnwindingLaw {
         let de = d.dq - m.dq;
         // 000 eqs. (15), (17), (19), (21): u = K_p e + K_v e' + K_i int(e dt).
         let u = g.kp[n] * e + g.kv[n] * de + g.ki[n] * (self.integral[n] + e * dt);
-        let follow = s * self.follow_torque;
+        let accel = d.ddq + u;
+        let follow = s * self.follow[n];
         if !d.moving {
             // Hold: the leading worm self-locks, the follower keeps the wheel clamped.
-            let motor = if self.single_worm { [0.0, 0.0] } else { Self::place(mode, 0.0, follow) };
+            let motor = if self.set.single_worm { [0.0, 0.0] } else { Self::place(mode, 0.0, follow) };
             return JointCommand { motor, mode, clamped: false };
         }
-        let leader = if self.single_worm {
+        // The friction regime of eqs. (6)-(7) from the measured rate, the sign from the mode
+        // (erratum 000-13).
+        let rate = m.dq;
+        let leader = if self.set.single_worm {
             // The baseline: one worm, unwound by the user's push (no follower, no other motor).
-            let t = self.model.single_terms(m.dq);
-            (t.j_eff * (d.ddq + u) + t.c_eff * m.dq - m.tau_act) / t.b
+            let t = self.model.single_terms(rate);
+            (t.j_eff * accel + t.c_eff * m.dq - m.tau_act) / t.b
         } else {
-            let t = self.model.dual_terms(m.dq, s);
+            let t = self.model.dual_terms(rate, s);
             match mode {
                 // 000 eq. (14) / (18), corrected per 000-2: the follower's measured torque is
                 // this joint's own beta motor.
-                Mode::AlphaUnwinding => {
-                    (t.j_eff * (d.ddq + u) + t.c_eff * m.dq - t.b_b * m.motor[1] - m.tau_act) / t.b_a
-                }
+                Mode::AlphaUnwinding => (t.j_eff * accel + t.c_eff * m.dq - t.b_b * m.motor[1] - m.tau_act) / t.b_a,
                 // 000 eq. (16) / (20), corrected per 000-3: this joint's own alpha motor.
-                Mode::BetaUnwinding => {
-                    (t.j_eff * (d.ddq + u) + t.c_eff * m.dq - t.b_a * m.motor[0] - m.tau_act) / t.b_b
-                }
+                Mode::BetaUnwinding => (t.j_eff * accel + t.c_eff * m.dq - t.b_a * m.motor[0] - m.tau_act) / t.b_b,
             }
         };
         let limited = if leader.is_finite() {
-            (s * leader).clamp(0.0, self.max_torque) * s
+            s * (s * leader).clamp(0.0, self.set.max_torque)
         } else {
             0.0
         };
@@ -168,7 +184,7 @@ impl UnwindingLaw {
         if !clamped {
             self.integral[n] += e * dt;
         }
-        let motor = if self.single_worm {
+        let motor = if self.set.single_worm {
             [limited, 0.0]
         } else {
             Self::place(mode, limited, follow)
@@ -198,7 +214,13 @@ mod tests {
     }
 
     fn law(single: bool) -> UnwindingLaw {
-        UnwindingLaw::new(WormJointModel::new(&table3()), gains(), gains(), 0.1, 2.0, single)
+        let set = UnwindingSettings {
+            follow_torque: 0.1,
+            follow_ramp_s: 0.0,
+            max_torque: 2.0,
+            single_worm: single,
+        };
+        UnwindingLaw::new(WormJointModel::new(&table3()), gains(), gains(), set)
     }
 
     /// The joint acceleration eq. (11) predicts for motor torques `tau` on the model.

@@ -3,27 +3,11 @@
 //! lockstep) gives tracking standard deviations within 10 % of each other: an offline result
 //! and a HIL result differ only by timing.
 //!
-//! The daemons are found through `ARMLOOP_BIN_DIR`, else `target/release` or `target/debug`
-//! of this workspace (build them first: `cargo build --release`). The run uses the arm name
+//! The daemons are built and found by `armloop_tests::binaries()`. The run uses the arm name
 //! `h3hil`, never `arm0`.
 
 use scenarios::Scenario;
-use std::path::PathBuf;
 use tools::reproduce::rows::{self, mean_std, window};
-
-fn daemon_dir() -> PathBuf {
-    if let Some(d) = std::env::var_os("ARMLOOP_BIN_DIR") {
-        return PathBuf::from(d);
-    }
-    let target = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../target");
-    for profile in ["release", "debug"] {
-        let d = target.join(profile);
-        if d.join("controller").is_file() && d.join("plant-emulator").is_file() {
-            return d;
-        }
-    }
-    panic!("no controller/plant-emulator binaries under {}: run `cargo build --release` first or set ARMLOOP_BIN_DIR", target.display());
-}
 
 /// (x_std, y_std) of the tip error over the ellipse (after the 1 s hold), m.
 fn stds(dir: &std::path::Path) -> (f64, f64, usize) {
@@ -36,7 +20,8 @@ fn stds(dir: &std::path::Path) -> (f64, f64, usize) {
 
 #[test]
 fn hil_and_offline_tracking_std_agree_within_10_percent() {
-    let bins = daemon_dir();
+    let _serial = armloop_tests::serial();
+    let bins = armloop_tests::binaries().to_path_buf();
     // The launcher finds the daemons through this variable (set before any thread reads it).
     std::env::set_var("ARMLOOP_BIN_DIR", &bins);
     let base = std::env::temp_dir().join(format!("armloop-hil-offline-{}", std::process::id()));
