@@ -79,6 +79,8 @@ fn whole_cycle(c: &mut Criterion) {
     let mut frame = SensorFrame::zeroed();
     frame.q = s.plant.initial_q;
     let mut k = 0u64;
+    // An ideal plant that follows the joint reference, so the cycle runs the law (a frozen
+    // plant would trip the tracking limit and time the braking path instead).
     c.bench_function("controller_cycle_step_no_ipc", |b| {
         b.iter(|| {
             k += 1;
@@ -86,10 +88,18 @@ fn whole_cycle(c: &mut Criterion) {
             frame.header.sequence = k;
             frame.header.sample_time_ns = now;
             frame.header.publish_time_ns = now;
-            let t_s = (k % 5_000) as f64 * period_ns as f64 * 1e-9;
-            black_box(cycle.step(t_s, now + 1_000, Some(black_box(&frame)), &mut events))
+            let t_s = k as f64 * period_ns as f64 * 1e-9;
+            let out = cycle.step(t_s, now + 1_000, Some(black_box(&frame)), &mut events);
+            frame.q = [out.q_ref[0], out.q_ref[1]];
+            black_box(out)
         })
     });
+    let enabled = events.events().is_empty();
+    assert!(
+        enabled,
+        "the benchmarked cycle latched a fault: {:?}",
+        events.events().first()
+    );
 }
 
 criterion_group!(benches, law_steps, whole_cycle);

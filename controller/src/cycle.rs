@@ -7,7 +7,7 @@ use crate::deadline::DeadlinePolicy;
 use crate::limits::Limits;
 use crate::safety::{SensorVerdict, SensorWatchdog};
 use crate::trajectory::Reference;
-use crate::watchdog::{HandleLimits, Permission, Watchdog, WatchdogConfig};
+use crate::watchdog::{HandleLimits, LawCheck, Permission, Watchdog, WatchdogConfig};
 use crate::trajectory::Trajectory;
 use crate::velocity::VelocityEstimator;
 use arm_model::{Arm, Vec2};
@@ -220,7 +220,7 @@ impl ControllerCycle {
                     // The scenario's limits (angles, rates, tracking error); the joint-torque
                     // limit sees zero, the worm motors are limited by the law itself.
                     let error = (o.x_ref - x).norm();
-                    if self.watchdog.after_law(permission, q, dq, Vec2::zeros(), error, now_ns, events) == Permission::Brake {
+                    if self.watchdog.after_law(permission, &LawCheck { q, dq, tau: Vec2::zeros(), tracking_error_m: error }, now_ns, events) == Permission::Brake {
                         return self.braking(q, o.x_ref, Some(&used), fresh);
                     }
                     CycleOutput {
@@ -264,7 +264,13 @@ impl ControllerCycle {
             Ok(out) => {
                 let x = self.arm.forward(q);
                 let error = (x_ref - x).norm();
-                if self.watchdog.after_law(permission, q, input.dq, out.tau, error, now_ns, events) == Permission::Brake {
+                let check = LawCheck {
+                    q,
+                    dq: input.dq,
+                    tau: out.tau,
+                    tracking_error_m: error,
+                };
+                if self.watchdog.after_law(permission, &check, now_ns, events) == Permission::Brake {
                     return self.safe_stop(t_s, q, x_ref, &used, fresh);
                 }
                 let act = self.actuator.command(out.tau);
@@ -317,7 +323,9 @@ impl ControllerCycle {
             Some("sensor_stale" | "invalid_frame" | "sequence_gap" | "plant_braked") | None
         );
         let (since, q_hold) = *self.fault_hold.get_or_insert((t_s, q));
-        if sensor_fault || t_s - since >= self.hold_before_brake_s {
+        // 000's worm-driven arm: its self-locking worms are the controlled stop; brake at once.
+        let self_locking = matches!(self.law, Law::ReedmanGuided(_));
+        if sensor_fault || self_locking || t_s - since >= self.hold_before_brake_s {
             return self.braking(q, x_ref, Some(used), fresh);
         }
         let input = LawInput {

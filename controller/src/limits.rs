@@ -59,7 +59,8 @@ impl LimitWatch {
                 }
             }
             if let Some(max) = l.tau_max {
-                if !(tau[i].abs() <= max[i]) {
+                // NaN compares false either way: a NaN torque is a violation too.
+                if tau[i].is_nan() || tau[i].abs() > max[i] {
                     return Some((["joint 1 torque command above tau_max (N m)", "joint 2 torque command above tau_max (N m)"][i], tau[i]));
                 }
             }

@@ -30,10 +30,10 @@ impl TrackingStats {
     pub fn add(&mut self, e: [f64; 2]) {
         self.n += 1;
         let n = self.n as f64;
-        for i in 0..2 {
-            let d = e[i] - self.mean[i];
-            self.mean[i] += d / n;
-            self.m2[i] += d * (e[i] - self.mean[i]);
+        for ((ei, mean), m2) in e.iter().zip(self.mean.iter_mut()).zip(self.m2.iter_mut()) {
+            let d = ei - *mean;
+            *mean += d / n;
+            *m2 += d * (ei - *mean);
         }
         let norm_sq = e[0] * e[0] + e[1] * e[1];
         self.sum_sq_norm += norm_sq;

@@ -50,6 +50,19 @@ enum HandleState {
     OverMax,
 }
 
+/// What the limits are checked against after the law ran.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LawCheck {
+    /// Measured joint angles (rad).
+    pub q: Vec2,
+    /// Estimated joint velocities (rad/s).
+    pub dq: Vec2,
+    /// The torque the law asks for (N m).
+    pub tau: Vec2,
+    /// |x_ref − x| (m).
+    pub tracking_error_m: f64,
+}
+
 /// The watchdog.
 #[derive(Debug, Clone)]
 pub struct Watchdog {
@@ -149,8 +162,10 @@ impl Watchdog {
     }
 
     /// Checks the law's result against the limits; returns the final permission.
-    pub fn after_law(&mut self, permission: Permission, q: Vec2, dq: Vec2, tau: Vec2, tracking_error_m: f64, now_ns: u64, events: &mut EventLog) -> Permission {
-        if permission == Permission::Brake || self.limits.check(q, dq, tau, tracking_error_m, now_ns, events) {
+    pub fn after_law(&mut self, permission: Permission, c: &LawCheck, now_ns: u64, events: &mut EventLog) -> Permission {
+        if permission == Permission::Brake
+            || self.limits.check(c.q, c.dq, c.tau, c.tracking_error_m, now_ns, events)
+        {
             Permission::Brake
         } else {
             permission

@@ -6,7 +6,7 @@ use arm_model::Vec2;
 use armloop_rt::EventLog;
 use controller::deadline::DeadlinePolicy;
 use controller::limits::Limits;
-use controller::watchdog::{HandleLimits, Permission, Watchdog, WatchdogConfig};
+use controller::watchdog::{HandleLimits, LawCheck, Permission, Watchdog, WatchdogConfig};
 use ipc_types::{sensor_status, SensorFrame};
 use proptest::prelude::*;
 
@@ -112,7 +112,8 @@ proptest! {
                 without_new += 1;
             }
             let tau = Vec2::new(s.tau, 0.0);
-            let perm = w.after_law(before, Vec2::new(s.q, -s.q), Vec2::zeros(), tau, 0.0, now, &mut events);
+            let check = LawCheck { q: Vec2::new(s.q, -s.q), dq: Vec2::zeros(), tau, tracking_error_m: 0.0 };
+            let perm = w.after_law(before, &check, now, &mut events);
 
             // Latching: once braked, always braked.
             if braked_once { prop_assert_eq!(perm, Permission::Brake); }

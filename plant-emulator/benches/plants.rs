@@ -47,13 +47,20 @@ fn plant_periods(c: &mut Criterion) {
         let period_ns = s.timing.period_ns();
         let mut now = 1_000_000_000u64;
         let _ = hw.read(now);
-        let actuation = Actuation {
-            mode: CommandMode::JointTorque,
-            tau: [0.01, -0.005],
-            motor: [0.0; 4],
-            pointer: [0.0; 2],
-        };
-        let _ = hw.write(&actuation, now);
+        // The first command mode the model takes (joint torques, motor torques, motor currents,
+        // any mode added later); a model that takes none would be timed braked: left out.
+        let accepted = (1..=32).filter_map(CommandMode::from_raw).any(|mode| {
+            let a = Actuation {
+                mode,
+                tau: [0.01, -0.005],
+                motor: [0.01, -0.01, 0.005, -0.005],
+                pointer: [0.0; 2],
+            };
+            hw.write(&a, now).is_ok()
+        });
+        if !accepted {
+            continue;
+        }
         group.bench_function(model.as_str(), |b| {
             b.iter(|| {
                 now += period_ns;

@@ -83,7 +83,13 @@ fn run(
         &stop,
         &opts,
     )?;
-    let state = hw.plant().state();
+    let mut state = hw.plant().state();
+    if let Some(d) = hw.dual_worm() {
+        // 000's rig: the links' true state, not the unused rigid-arm model's.
+        let t = d.arm().truth();
+        state.q = t.q;
+        state.dq = t.dq;
+    }
     let full = PlantReport {
         source: "plant".to_string(),
         pid: std::process::id(),
@@ -97,6 +103,7 @@ fn run(
             final_q: [state.q[0], state.q[1]],
             final_dq: [state.dq[0], state.dq[1]],
             moved_while_braked_rad: hw.plant().moved_while_braked_rad(),
+            motion: hw.dual_worm().map(|d| d.truth()),
         },
     };
     if let Some(dir) = out {

@@ -12,6 +12,9 @@ pub struct PlantTruth {
     pub final_dq: [f64; 2],
     /// Largest joint displacement while the brake held (rad); 0 for a brake that holds.
     pub moved_while_braked_rad: f64,
+    /// 000's worm-driven rig: the truth counters of motion against / without the user.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub motion: Option<crate::dual_worm::MotionTruth>,
 }
 
 /// The whole plant report.

@@ -42,7 +42,9 @@ fn default_hold_before_brake() -> f64 {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct DeadlineConfig {
-    /// Misses in a row that latch (default 4: a stall gives at most 2).
+    /// Misses in a row that latch (default 10: a stall gives 1-2, and at 10 kHz this host
+    /// misses several 50 µs budgets in a row now and then; 10 in a row is a loop that cannot
+    /// keep up).
     #[serde(default = "default_consecutive")]
     pub max_consecutive: u32,
     /// More misses than this within the window latch (default 50, i.e. 5 %: this host misses
@@ -98,7 +100,7 @@ fn default_invalid_limit() -> u32 {
     3
 }
 fn default_consecutive() -> u32 {
-    4
+    10
 }
 fn default_in_window() -> u32 {
     50

@@ -110,9 +110,7 @@ pub fn num(v: &serde_json::Value, path: &str) -> f64 {
 pub fn default_scenario_with_arm(dir: &Path, arm: &str) -> PathBuf {
     let text = std::fs::read_to_string(workspace_root().join("scenarios/default.toml"))
         .expect("cannot read scenarios/default.toml");
-    let text = text
-        .replacen("arm = \"builtin:microbox\"", "arm = \"builtin:microbox\"", 1)
-        .replacen("arm_name = \"arm0\"", &format!("arm_name = \"{arm}\""), 1);
+    let text = text.replacen("arm_name = \"arm0\"", &format!("arm_name = \"{arm}\""), 1);
     let path = dir.join("scenario.toml");
     std::fs::write(&path, text).expect("cannot write the scenario");
     path

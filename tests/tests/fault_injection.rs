@@ -53,7 +53,7 @@ fn plant_killed_controller_records_sensor_stale_within_5_ms_and_run_fails() {
     let ev = events(&c, "safety.events");
     let stale = ev.iter().find(|e| e.1 == "sensor_stale").unwrap_or_else(|| panic!("no sensor_stale: {ev:?}"));
     let after_ms = (stale.0 as f64 - killed_ns as f64) / 1e6;
-    assert!(after_ms >= 0.0 && after_ms < 5.0, "sensor_stale {after_ms:.3} ms after the kill");
+    assert!((0.0..5.0).contains(&after_ms), "sensor_stale {after_ms:.3} ms after the kill");
     assert_eq!(c["end_reason"], "fault");
     assert_eq!(telemetry_rows(&run_dir), num(&c, "cycles") as u64, "telemetry lost samples");
     // From the fault on, every command was a brake with zero torque.
@@ -127,7 +127,9 @@ fn controller_frozen_plant_brakes_and_motion_does_not_resume_after_sigcont() {
     let after_ms = (stale.0 as f64 - stopped_ns as f64) / 1e6;
     // The timeout runs from the last command (at most one period before SIGSTOP) and is
     // checked on the plant's ticks, which may themselves wake late.
-    let bound_ms = 10.0 + 1.0 + num(&p, "driver.tick_latency_us.max") / 1e3;
+    // + 2 periods: the last command may have arrived a period before the stop, and the stale
+    // tick is the first one past the timeout.
+    let bound_ms = 10.0 + 2.0 + num(&p, "driver.tick_latency_us.max") / 1e3;
     assert!(after_ms >= 0.0 && after_ms <= bound_ms, "command_stale {after_ms:.3} ms after SIGSTOP (bound {bound_ms:.3} ms)");
     assert!(!pev.iter().any(|e| e.1 == "rearmed"), "the plant re-armed by itself: {pev:?}");
     assert_eq!(num(&p, "plant.moved_while_braked_rad"), 0.0);

@@ -4,7 +4,7 @@ use ipc_types::CommandFrame;
 use plant_emulator::dual_worm::DualWormEmulator;
 fn main() {
     let mut s = scenarios::Scenario::builtin("reedman-pointer").unwrap();
-    for a in std::env::args().skip(4) { let (k, v) = a.split_once('=').unwrap(); let f: f64 = v.parse().unwrap(); let c = s.controller.reedman.as_mut().unwrap(); match k { "kp" => { c.alpha.kp = [f;2]; c.beta.kp = [f;2]; } "kv" => { c.alpha.kv = [f;2]; c.beta.kv = [f;2]; } "ki" => { c.alpha.ki = [f;2]; c.beta.ki = [f;2]; } "follow" => c.follow_torque = f, "md" => s.plant.dual_worm.as_mut().unwrap().mesh_damping = f, "rigid" => s.plant.dual_worm.as_mut().unwrap().link_compliance = false, _ => panic!() } }
+    for a in std::env::args().skip(4) { let (k, v) = a.split_once('=').unwrap(); let f: f64 = v.parse().unwrap(); let c = s.controller.reedman.as_mut().unwrap(); match k { "kp" => { c.alpha.kp = [f;2]; c.beta.kp = [f;2]; } "kv" => { c.alpha.kv = [f;2]; c.beta.kv = [f;2]; } "ki" => { c.alpha.ki = [f;2]; c.beta.ki = [f;2]; } "follow" => c.follow_torque = f, "md" => s.plant.dual_worm.as_mut().unwrap().mesh_damping = f, "seed" => s.plant.dual_worm.as_mut().unwrap().sensors.seed = f as u64, "rigid" => s.plant.dual_worm.as_mut().unwrap().link_compliance = false, _ => panic!() } }
     let t0: f64 = std::env::args().nth(3).map(|a| a.parse().unwrap()).unwrap_or(0.0);
     let args: Vec<String> = std::env::args().collect();
     let t_end: f64 = args.get(1).map(|a| a.parse().unwrap()).unwrap_or(3.0);

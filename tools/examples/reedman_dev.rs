@@ -22,6 +22,7 @@ fn main() {
             "mk" => s.plant.dual_worm.as_mut().unwrap().mesh_stiffness = f,
             "maxt" => c.max_motor_torque = f,
             "vmax" => c.v_d_max = f,
+            "seed" => s.plant.dual_worm.as_mut().unwrap().sensors.seed = f as u64,
             "md" => s.plant.dual_worm.as_mut().unwrap().mesh_damping = f,
             "v" => verbose = f as usize,
             _ => panic!("{k}"),

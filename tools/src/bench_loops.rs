@@ -67,23 +67,6 @@ pub struct StepTiming {
     pub step_us: Percentiles,
 }
 
-/// Calls `step(k)` with k = 0, 1, 2, ... (never repeating: a cycle must see new sequence
-/// numbers), first `iterations / 10` times to warm up, then `iterations` times timed.
-fn time_steps(iterations: u64, mut step: impl FnMut(u64)) -> Result<Percentiles, ToolError> {
-    let mut hist = LatencyHistogram::new()?;
-    let warm_up = iterations / 10;
-    for k in 0..warm_up {
-        step(k);
-    }
-    for k in warm_up..warm_up + iterations {
-        let a = MonotonicClock::now();
-        step(k);
-        let b = MonotonicClock::now();
-        hist.record_ns(b.saturating_sub(a));
-    }
-    Ok(hist.percentiles_us())
-}
-
 /// Times `iterations` steps of every law found in the shipped scenarios (the first scenario of
 /// each law), and of the default scenario's whole controller cycle without IPC.
 pub fn time_law_steps(
@@ -113,7 +96,10 @@ pub fn time_law_steps(
         let q0 = arm_model::Vec2::new(s.plant.initial_q[0], s.plant.initial_q[1]);
         let period_s = s.timing.period_ns() as f64 * 1e-9;
         let span = trajectory.duration_s().max(period_s);
-        let step_us = time_steps(iterations, |k| {
+        // Only the law's step is timed; the reference is sampled before the clock starts.
+        let mut hist = LatencyHistogram::new()?;
+        let warm_up = iterations / 10;
+        for k in 0..warm_up + iterations {
             let t = (k as f64 * period_s) % span;
             let input = LawInput {
                 t_s: t,
@@ -121,8 +107,14 @@ pub fn time_law_steps(
                 dq: arm_model::Vec2::zeros(),
                 reference: trajectory.sample(t),
             };
+            let a = MonotonicClock::now();
             let _ = std::hint::black_box(law.step(std::hint::black_box(&input), period_s));
-        })?;
+            let b = MonotonicClock::now();
+            if k >= warm_up {
+                hist.record_ns(b.saturating_sub(a));
+            }
+        }
+        let step_us = hist.percentiles_us();
         out.push(StepTiming {
             what: format!("law {law_name}"),
             scenario: s.name.clone(),

@@ -19,13 +19,22 @@ fn hdrhistogram_python_reads_our_interval_logs() {
     std::fs::create_dir_all(&dir).unwrap();
     let mut rec = armloop_rt::IntervalRecorder::new(&["wakeup_latency"], 1_000_000_000).unwrap();
     for k in 0..3_500u64 {
-        rec.record(0, 9_000_000_000 + k * 1_000_000, 20_000 + (k % 100) * 10).unwrap();
+        rec.record(0, 9_000_000_000 + k * 1_000_000, 20_000 + (k % 100) * 10)
+            .unwrap();
     }
     let files = rec.write_all(&dir, "python check").unwrap();
     let script = concat!(env!("CARGO_MANIFEST_DIR"), "/scripts/verify_hlog.py");
-    let out = Command::new("python3").arg(script).arg(&files[0]).output().unwrap();
+    let out = Command::new("python3")
+        .arg(script)
+        .arg(&files[0])
+        .output()
+        .unwrap();
     let text = String::from_utf8_lossy(&out.stdout);
-    assert!(out.status.success(), "{text}{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{text}{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     assert!(text.contains("4 intervals, 3500 values"), "{text}");
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -7,54 +7,19 @@ use super::arm::{DriveKind, DualWormArm};
 use super::joint::WormJoint;
 use super::mesh::Mesh;
 use arm_model::{ArmParams, Elbow, Vec2};
-use scenarios::{DualWormPlantConfig, DualWormSensorConfig, WormJointTable, WormMotorConfig};
+use scenarios::{DualWormPlantConfig, WormJointTable};
 
 pub(crate) fn table3() -> WormJointTable {
-    WormJointTable {
-        j_theta: 0.25122,
-        c_theta: 0.005,
-        r_theta: 0.025,
-        j_worm: [0.003698, 0.003698],
-        c_worm: [0.001, 0.001],
-        r_worm: [0.0065, 0.0065],
-        mu_static: [0.12, 0.16],
-        mu_dynamic: [0.10, 0.14],
-        epsilon: 0.001,
-        lead_angle: 0.05236,
-    }
+    plant_cfg().joint
 }
 
+/// The rig of the shipped scenario `reedman-pointer` (one source for the numbers).
 pub(crate) fn plant_cfg() -> DualWormPlantConfig {
-    DualWormPlantConfig {
-        joint: table3(),
-        backlash_deg: 0.1,
-        mesh_stiffness: 1.25e5,
-        mesh_damping: 106.0,
-        link_stiffness: [3240.0, 72000.0],
-        link_damping: [28.0, 45.0],
-        link_compliance: true,
-        rigid_link_stiffness: 1.0e6,
-        substep_hz: 50_000.0,
-        motor: WormMotorConfig {
-            torque_constant: 1.5,
-            resistance_ohm: 2.0,
-            inductance_h: 2e-3,
-            supply_voltage_v: 24.0,
-            current_limit_a: 3.0,
-            current_kp: 6.3,
-            current_ki: 6300.0,
-        },
-        sensors: DualWormSensorConfig {
-            adc_bits: 12,
-            torque_full_scale: 50.0,
-            torque_noise: 0.02,
-            current_full_scale: 5.0,
-            current_noise: 0.002,
-            force_full_scale: 100.0,
-            force_noise: 0.1,
-            seed: 1,
-        },
-    }
+    scenarios::Scenario::builtin("reedman-pointer")
+        .unwrap()
+        .plant
+        .dual_worm
+        .unwrap()
 }
 
 pub(crate) fn reedman_arm() -> ArmParams {

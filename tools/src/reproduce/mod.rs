@@ -6,6 +6,7 @@
 pub mod microbox;
 pub mod reedman;
 pub mod reedman_plots;
+pub mod reedman_reversal;
 pub mod reedman_run;
 pub mod reedman_static;
 pub mod rows;

@@ -6,6 +6,7 @@
 //! `reedman_run`, with plant truth); `--hil` also runs the pointer circle through the daemons.
 
 use super::reedman_plots;
+use super::reedman_reversal::{self, ReversalResult};
 use super::reedman_run::{self, RunResult};
 use super::reedman_static::{self, StaticResult, UnpoweredResult};
 use crate::error::ToolError;
@@ -102,16 +103,40 @@ pub struct ReedmanResult {
     pub single_worm_rigid: Tracking,
     pub alarm: AlarmResult,
     pub static_test: StaticResult,
+    /// The one-joint direction-reversal test (the source of the two reversal_error figures).
+    pub reversal_dual_worm: ReversalResult,
+    pub reversal_single_worm: ReversalResult,
     pub unpowered_dual_worm: UnpoweredResult,
     pub unpowered_single_worm: UnpoweredResult,
     /// Share of the circle on which a push along the tangent lies outside the cone eq. (1)
     /// accepts (000 Fig. 2 discussion).
     pub tangent_outside_cone_fraction: f64,
+    /// The pointer circle over several noise seeds.
+    pub seed_sweep: SeedSweep,
     /// Through the daemons (`--hil`): the pointer run's encoder-side tracking from telemetry.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub hil_pointer: Option<HilResult>,
     pub paper: PaperFigures,
 }
+
+/// The pointer circle repeated with other sensor-noise seeds (the runs are deterministic per
+/// seed; this shows how much the figures depend on the noise).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SeedSweep {
+    pub seeds: Vec<u64>,
+    /// Peak |e| per seed, compliance on (m).
+    pub max_error_m: Vec<f64>,
+    /// Peak |e| per seed, compliance off (m).
+    pub max_error_rigid_m: Vec<f64>,
+    /// Lap time per seed, compliance on (s).
+    pub lap_time_s: Vec<Option<f64>>,
+    /// Plant truth summed over the sweep's runs.
+    pub motion_against_user_samples: u64,
+    pub motion_without_user_samples: u64,
+}
+
+/// Sensor-noise seeds of the sweep (seed 1 is the shipped scenario's).
+pub const SWEEP_SEEDS: [u64; 5] = [1, 2, 3, 4, 5];
 
 /// The pointer run through the real daemons.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -290,10 +315,38 @@ pub fn reproduce(out: &Path, hil: bool) -> Result<ReedmanResult, ToolError> {
     };
 
     let static_test = reedman_static::compliance(&pointer)?;
-    let per_10n = [static_test.deflection_x_mm_per_10n, static_test.deflection_y_mm_per_10n];
-    let unpowered_dual_worm = reedman_static::unpowered(&pointer, DriveKind::DualWorm, per_10n)?;
-    let unpowered_single_worm = reedman_static::unpowered(&single, DriveKind::SingleWorm, per_10n)?;
+    let unpowered_dual_worm = reedman_static::unpowered(&pointer, DriveKind::DualWorm)?;
+    let unpowered_single_worm = reedman_static::unpowered(&single, DriveKind::SingleWorm)?;
     let tangent_outside_cone_fraction = tangent_outside_cone(&pointer)?;
+    let reversal_dual_worm = reedman_reversal::reversal(&pointer, DriveKind::DualWorm)?;
+    let reversal_single_worm = reedman_reversal::reversal(&single, DriveKind::SingleWorm)?;
+
+    let mut seed_sweep = SeedSweep {
+        seeds: SWEEP_SEEDS.to_vec(),
+        max_error_m: Vec::new(),
+        max_error_rigid_m: Vec::new(),
+        lap_time_s: Vec::new(),
+        motion_against_user_samples: 0,
+        motion_without_user_samples: 0,
+    };
+    for seed in SWEEP_SEEDS {
+        let mut s = pointer.clone();
+        if let Some(p) = s.plant.dual_worm.as_mut() {
+            p.sensors.seed = seed;
+        }
+        for (rigid_run, sc) in [(false, s.clone()), (true, rigid(s))] {
+            let r = reedman_run::run(&sc)?;
+            let t = tracking(&r, &sc)?;
+            seed_sweep.motion_against_user_samples += t.motion_against_user_samples;
+            seed_sweep.motion_without_user_samples += t.motion_without_user_samples;
+            if rigid_run {
+                seed_sweep.max_error_rigid_m.push(t.max_error_m);
+            } else {
+                seed_sweep.max_error_m.push(t.max_error_m);
+                seed_sweep.lap_time_s.push(t.lap_time_s);
+            }
+        }
+    }
 
     let hil_pointer = if hil { Some(hil_run(&pointer, &dir.join("pointer-hil"))?) } else { None };
 
@@ -306,30 +359,38 @@ pub fn reproduce(out: &Path, hil: bool) -> Result<ReedmanResult, ToolError> {
         lap_time_s: pointer_t.lap_time_s,
         static_deflection_x_mm_per_10n: static_test.deflection_x_mm_per_10n,
         static_deflection_y_mm_per_10n: static_test.deflection_y_mm_per_10n,
-        reversal_error_single_worm_m: single_t.reversal_error_m,
-        reversal_error_unwinding_m: rigid_t.reversal_error_m,
-        motion_against_user_samples: runs.iter().map(|t| t.motion_against_user_samples).sum(),
-        motion_without_user_samples: runs.iter().map(|t| t.motion_without_user_samples).sum(),
+        reversal_error_single_worm_m: reversal_single_worm.peak_error_at_reversals_m,
+        reversal_error_unwinding_m: reversal_dual_worm.peak_error_at_reversals_m,
+        motion_against_user_samples: runs.iter().map(|t| t.motion_against_user_samples).sum::<u64>()
+            + seed_sweep.motion_against_user_samples,
+        motion_without_user_samples: runs.iter().map(|t| t.motion_without_user_samples).sum::<u64>()
+            + seed_sweep.motion_without_user_samples,
         pointer_push: pointer_t.clone(),
         tangent_push: tangent_t,
         pointer_push_rigid: rigid_t,
         single_worm_rigid: single_t,
         alarm,
         static_test,
+        reversal_dual_worm,
+        reversal_single_worm,
         unpowered_dual_worm,
         unpowered_single_worm,
         tangent_outside_cone_fraction,
+        seed_sweep,
         hil_pointer,
         paper: PAPER,
     };
     Ok(result)
 }
 
-/// The pointer circle through the real daemons (arm name `repro`), scored from telemetry
+/// The arm name of paper 000's runs through the daemons (never the default `arm0`).
+pub const HIL_ARM_NAME: &str = "reedman-hil";
+
+/// The pointer circle through the real daemons (arm [`HIL_ARM_NAME`]), scored from telemetry
 /// (encoder-side tip) and the plant report's truth counters.
 fn hil_run(s: &Scenario, dir: &Path) -> Result<HilResult, ToolError> {
     let mut s = s.clone();
-    s.arm_name = super::runner::HIL_ARM_NAME.to_string();
+    s.arm_name = HIL_ARM_NAME.to_string();
     std::fs::create_dir_all(dir).map_err(|e| ToolError::File {
         file: dir.display().to_string(),
         reason: e.to_string(),
@@ -339,12 +400,21 @@ fn hil_run(s: &Scenario, dir: &Path) -> Result<HilResult, ToolError> {
         file: input.display().to_string(),
         reason: e.to_string(),
     })?;
-    let outcome = crate::launcher::run(&crate::launcher::RunRequest {
-        scenario: Some(input),
-        duration_s: None,
-        out: Some(dir.to_path_buf()),
-    })?;
-    if let Some(f) = outcome.failure {
+    // A run cut short by a latched fault after a host stall measures nothing: retry.
+    let mut failure = None;
+    for attempt in 1..=super::runner::HIL_ATTEMPTS {
+        let outcome = crate::launcher::run(&crate::launcher::RunRequest {
+            scenario: Some(input.clone()),
+            duration_s: None,
+            out: Some(dir.to_path_buf()),
+        })?;
+        failure = outcome.failure;
+        match &failure {
+            None => break,
+            Some(f) => eprintln!("armloop: reedman HIL attempt {attempt}: {f}"),
+        }
+    }
+    if let Some(f) = failure {
         return Err(ToolError::RunFailed(format!("reedman HIL run: {f}")));
     }
     let rows = super::rows::read(dir)?;
@@ -415,22 +485,40 @@ pub fn render(r: &ReedmanResult) -> String {
         p.duration_s, r.pointer_push.progress_fraction, r.tangent_push.progress_fraction
     );
     s += &format!(
-        "  error at reversals (mm): single / dual     backlash gone  {} / {} (ratio {:.1})\n",
+        "  joint reversal test, error (mm): single / dual  no backlash  {} / {} (ratio {:.1})\n",
         mm(r.reversal_error_single_worm_m),
         mm(r.reversal_error_unwinding_m),
         r.reversal_error_single_worm_m / r.reversal_error_unwinding_m.max(1e-12)
     );
     s += &format!(
+        "  circle, error near joint reversals (mm): single / dual (compliance off)   {} / {}\n",
+        mm(r.single_worm_rigid.reversal_error_m),
+        mm(r.pointer_push_rigid.reversal_error_m)
+    );
+    s += &format!(
         "  motion against / without the user          none           {} / {} periods (all runs, plant truth)\n",
         r.motion_against_user_samples, r.motion_without_user_samples
     );
+    let range = |v: &[f64]| {
+        let lo = v.iter().copied().fold(f64::INFINITY, f64::min);
+        let hi = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        format!("{}..{}", mm(lo), mm(hi))
+    };
     s += &format!(
-        "  50 N unpowered: worm turn, tip (mm)        no motion      {:.1e} rad, {} mm (dual); {:.1e} rad, {} mm (single)\n",
-        r.unpowered_dual_worm.max_worm_rotation_rad,
-        mm(r.unpowered_dual_worm.max_tip_displacement_m),
-        r.unpowered_single_worm.max_worm_rotation_rad,
-        mm(r.unpowered_single_worm.max_tip_displacement_m)
+        "  peak |e| (mm) over {} noise seeds: on / off compliance                  {} / {}\n",
+        r.seed_sweep.seeds.len(),
+        range(&r.seed_sweep.max_error_m),
+        range(&r.seed_sweep.max_error_rigid_m)
     );
+    for u in [&r.unpowered_dual_worm, &r.unpowered_single_worm] {
+        s += &format!(
+            "  50 N unpowered, {:<11}: worm turned   none           {:.1e} rad; tip moved {} mm (compliance + backlash allow {})\n",
+            u.drive,
+            u.max_worm_rotation_rad,
+            mm(u.max_tip_displacement_m),
+            mm(u.allowed_m)
+        );
+    }
     s += &format!(
         "  alarm above {:.0} N                          alarm          {} force_over_max event(s)\n",
         30.0, r.alarm.force_over_max_events

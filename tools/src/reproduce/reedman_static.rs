@@ -35,7 +35,8 @@ pub struct UnpoweredResult {
     pub max_worm_rotation_rad: f64,
     /// Largest tip displacement (m).
     pub max_tip_displacement_m: f64,
-    /// The bound compliance and backlash allow: |C F| + backlash x lever (m).
+    /// What compliance and backlash allow: 1.1 |J K^-1 J^T F| (joint stiffness K: the link in
+    /// series with one mesh contact) plus, for one worm, the backlash times each joint's lever (m).
     pub allowed_m: f64,
     /// Drive motion the truth counters saw (rad at the wheels, summed): 0 = nothing moved.
     pub drive_travel_rad: f64,
@@ -124,15 +125,28 @@ pub fn compliance(s: &Scenario) -> Result<StaticResult, ToolError> {
 
 /// 000 Sec. 2.1: "no matter how much force the operator applies, motion is not allowed until
 /// both motors are controlled". 50 N in eight directions at the circle's centre, unpowered.
-pub fn unpowered(s: &Scenario, kind: DriveKind, compliance_per_n: [f64; 2]) -> Result<UnpoweredResult, ToolError> {
+pub fn unpowered(s: &Scenario, kind: DriveKind) -> Result<UnpoweredResult, ToolError> {
     let (arm, _, q0) = centre_pose(s)?;
     let force = 50.0;
-    let backlash = s
+    let plant = s
         .plant
         .dual_worm
         .as_ref()
-        .map(|p| p.backlash_deg.to_radians())
-        .unwrap_or(0.0);
+        .ok_or_else(|| ToolError::RunFailed("reedman 50 N test: no [plant.dual_worm]".to_string()))?;
+    let backlash = plant.backlash_deg.to_radians();
+    let link = |n: usize| {
+        if plant.link_compliance {
+            plant.link_stiffness[n]
+        } else {
+            plant.rigid_link_stiffness
+        }
+    };
+    let joint_compliance = [
+        1.0 / link(0) + 1.0 / plant.mesh_stiffness,
+        1.0 / link(1) + 1.0 / plant.mesh_stiffness,
+    ];
+    let j = arm.jacobian(Vec2::new(q0[0], q0[1]));
+    let c = j * arm_model::Mat2::new(joint_compliance[0], 0.0, 0.0, joint_compliance[1]) * j.transpose();
     let tip0 = arm.forward(Vec2::new(q0[0], q0[1]));
     // Lever of each joint: tip distance from that joint.
     let l1 = arm.params().link.first().map(|l| l.length).unwrap_or(0.0);
@@ -142,7 +156,13 @@ pub fn unpowered(s: &Scenario, kind: DriveKind, compliance_per_n: [f64; 2]) -> R
         DriveKind::DualWorm => 0.0,
         DriveKind::SingleWorm => backlash * (levers[0] + levers[1]),
     };
-    let comp = compliance_per_n[0].hypot(compliance_per_n[1]) * 1e-3 / 10.0;
+    // The largest |C F| over push directions: the largest singular value of C times F.
+    let worst = (0..360)
+        .map(|k| {
+            let a = f64::from(k).to_radians();
+            (c * Vec2::new(a.cos(), a.sin())).norm()
+        })
+        .fold(0.0, f64::max);
     let mut r = UnpoweredResult {
         drive: match kind {
             DriveKind::DualWorm => "dual_worm",
@@ -152,9 +172,7 @@ pub fn unpowered(s: &Scenario, kind: DriveKind, compliance_per_n: [f64; 2]) -> R
         force_n: force,
         max_worm_rotation_rad: 0.0,
         max_tip_displacement_m: 0.0,
-        // Compliance along the worst axis at 50 N, twice for a safety margin on the cross
-        // terms, plus the backlash of a single worm at each joint's lever.
-        allowed_m: 2.0 * comp * force + slack,
+        allowed_m: 1.1 * worst * force + slack,
         drive_travel_rad: 0.0,
     };
     for k in 0..8 {
