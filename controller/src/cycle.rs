@@ -51,6 +51,32 @@ pub struct CycleOutput {
     pub fresh: bool,
 }
 
+impl CycleOutput {
+    /// The telemetry frame of this cycle: everything the cycle decided, at scenario time
+    /// `t_s`, cycle `index` released at `release_ns`. The caller adds the timing figures and
+    /// the header's sequence and publish time.
+    pub fn telemetry(&self, t_s: f64, index: u64, release_ns: u64) -> ipc_types::TelemetryFrame {
+        let mut tf = ipc_types::TelemetryFrame::zeroed();
+        tf.header.sample_time_ns = release_ns;
+        tf.header.echo_sequence = self.sensor_sequence;
+        tf.header.echo_sample_time_ns = self.sensor_sample_ns;
+        tf.cycle = index;
+        tf.release_ns = release_ns;
+        tf.round_trip_ns = self.round_trip_ns;
+        tf.t_s = t_s;
+        tf.q = [self.q[0], self.q[1]];
+        tf.dq = [self.dq[0], self.dq[1]];
+        tf.q_ref = [self.q_ref[0], self.q_ref[1]];
+        tf.x = [self.x[0], self.x[1]];
+        tf.x_ref = [self.x_ref[0], self.x_ref[1]];
+        tf.tau = [self.tau[0], self.tau[1]];
+        tf.sensor_sequence = self.sensor_sequence;
+        tf.sensor_status = self.sensor_status;
+        tf.command_flags = self.flags;
+        tf
+    }
+}
+
 /// The controller's state across cycles.
 #[derive(Debug, Clone)]
 pub struct ControllerCycle {

@@ -249,7 +249,8 @@ pub fn run_controller_with(
                 newest = Some(f);
             }
             let read_ns = clock.now_ns();
-            if peer.is_dead() && cycle.fault().is_none() {
+            // A plant that ends because we are both being stopped is not a fault.
+            if peer.is_dead() && cycle.fault().is_none() && !stop.is_raised() {
                 cycle.peer_died(read_ns, &mut events);
             }
             if operator_stop.load(std::sync::atomic::Ordering::Relaxed) && cycle.fault().is_none() {
@@ -294,28 +295,13 @@ pub fn run_controller_with(
             if let Some(f) = newest.as_ref() {
                 command_frames_lost = f.command_frames_lost;
             }
-            let mut tf = TelemetryFrame::zeroed();
+            let mut tf = out.telemetry(t_s, release.index, release.release_ns);
             tf.header.sequence = sequence;
             tf.header.sample_time_ns = release.woke_ns;
-            tf.header.echo_sequence = out.sensor_sequence;
-            tf.header.echo_sample_time_ns = out.sensor_sample_ns;
             tf.header.publish_time_ns = published_ns;
-            tf.cycle = release.index;
-            tf.release_ns = release.release_ns;
             tf.wakeup_latency_ns = release.wakeup_latency_ns();
             tf.execution_ns = published_ns.saturating_sub(release.woke_ns);
             tf.sensor_to_command_ns = published_ns.saturating_sub(out.sensor_sample_ns);
-            tf.round_trip_ns = out.round_trip_ns;
-            tf.t_s = t_s;
-            tf.q = [out.q[0], out.q[1]];
-            tf.dq = [out.dq[0], out.dq[1]];
-            tf.q_ref = [out.q_ref[0], out.q_ref[1]];
-            tf.x = [out.x[0], out.x[1]];
-            tf.x_ref = [out.x_ref[0], out.x_ref[1]];
-            tf.tau = [out.tau[0], out.tau[1]];
-            tf.sensor_sequence = out.sensor_sequence;
-            tf.sensor_status = out.sensor_status;
-            tf.command_flags = out.flags;
             sink.push(tf);
             if let Some(p) = telemetry_pub.as_ref() {
                 let _ = p.send_copy(tf);

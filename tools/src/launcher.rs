@@ -159,12 +159,20 @@ pub fn run(req: &RunRequest) -> Result<RunOutcome, ToolError> {
 
     // Supervise: forward signals; the run ends when the controller ends.
     let mut forwarded = false;
+    let mut forwarded_at: Option<Instant> = None;
     let mut plant_status: Option<ExitStatus> = None;
     let ctl_status = loop {
         if stop.is_raised() && !forwarded {
+            // The controller first: it brakes the arm and writes its report while the plant
+            // still serves; the plant is stopped once the controller is gone (below).
             forwarded = true;
+            forwarded_at = Some(Instant::now());
             signal(&ctl, libc::SIGTERM);
-            signal(&plant, libc::SIGTERM);
+        }
+        if forwarded_at.is_some_and(|t| t.elapsed() > Duration::from_secs(5)) {
+            // A controller that does not end within 5 s of SIGTERM is killed; the plant's
+            // command timeout brakes the arm.
+            signal(&ctl, libc::SIGKILL);
         }
         if let Ok(Some(st)) = ctl.try_wait() {
             break Some(st);

@@ -238,26 +238,10 @@ pub fn run_lockstep(
         }
         (last_cmd_seq, last_cmd_sample_ns, last_round_trip_ns) = last;
 
-        let mut tf = TelemetryFrame::zeroed();
+        let mut tf = out.telemetry(t_s, k, release_ns);
         tf.header.sequence = command_sequence;
-        tf.header.sample_time_ns = release_ns;
-        tf.header.echo_sequence = out.sensor_sequence;
-        tf.header.echo_sample_time_ns = out.sensor_sample_ns;
         tf.header.publish_time_ns = release_ns;
-        tf.cycle = k;
-        tf.release_ns = release_ns;
         tf.sensor_to_command_ns = release_ns.saturating_sub(out.sensor_sample_ns);
-        tf.round_trip_ns = out.round_trip_ns;
-        tf.t_s = t_s;
-        tf.q = [out.q[0], out.q[1]];
-        tf.dq = [out.dq[0], out.dq[1]];
-        tf.q_ref = [out.q_ref[0], out.q_ref[1]];
-        tf.x = [out.x[0], out.x[1]];
-        tf.x_ref = [out.x_ref[0], out.x_ref[1]];
-        tf.tau = [out.tau[0], out.tau[1]];
-        tf.sensor_sequence = out.sensor_sequence;
-        tf.sensor_status = out.sensor_status;
-        tf.command_flags = out.flags;
         stats.add([tf.x_ref[0] - tf.x[0], tf.x_ref[1] - tf.x[1]]);
         sink(&tf).map_err(LockstepError::Io)?;
         rows += 1;
