@@ -2,14 +2,14 @@
 //! the offline simulator both run exactly this; it allocates nothing.
 
 use crate::actuator::Actuator;
-use crate::laws::{Law, LawError, LawInput};
 use crate::deadline::DeadlinePolicy;
+use crate::laws::{Law, LawError, LawInput};
 use crate::limits::Limits;
 use crate::safety::{SensorVerdict, SensorWatchdog};
 use crate::trajectory::Reference;
-use crate::watchdog::{HandleLimits, LawCheck, Permission, Watchdog, WatchdogConfig};
 use crate::trajectory::Trajectory;
 use crate::velocity::VelocityEstimator;
+use crate::watchdog::{HandleLimits, LawCheck, Permission, Watchdog, WatchdogConfig};
 use arm_model::{Arm, Vec2};
 use armloop_rt::{Event, EventLog};
 use ipc_types::{command_flags, sensor_status, CommandMode, SensorFrame};
@@ -198,8 +198,16 @@ impl ControllerCycle {
     }
 
     /// Runs one cycle at scenario time `t_s` with the newest frame received (if any).
-    pub fn step(&mut self, t_s: f64, now_ns: u64, frame: Option<&SensorFrame>, events: &mut EventLog) -> CycleOutput {
-        let (verdict, permission) = self.watchdog.before_law(frame, self.last.as_ref(), now_ns, events);
+    pub fn step(
+        &mut self,
+        t_s: f64,
+        now_ns: u64,
+        frame: Option<&SensorFrame>,
+        events: &mut EventLog,
+    ) -> CycleOutput {
+        let (verdict, permission) =
+            self.watchdog
+                .before_law(frame, self.last.as_ref(), now_ns, events);
         let mut fresh = false;
         if verdict == SensorVerdict::Fresh {
             if let Some(f) = frame {
@@ -212,14 +220,18 @@ impl ControllerCycle {
                 } else {
                     f.header.sequence - self.last_used_sequence
                 };
-                self.estimator.step(q, measured, periods as f64 * self.period_s);
+                self.estimator
+                    .step(q, measured, periods as f64 * self.period_s);
                 self.last_used_sequence = f.header.sequence;
                 self.last = Some(*f);
                 fresh = true;
             }
         }
         // The reference advances only while the arm may move; on hold it rests where it is.
-        let dt = self.last_t_s.map(|last| (t_s - last).max(0.0)).unwrap_or(0.0);
+        let dt = self
+            .last_t_s
+            .map(|last| (t_s - last).max(0.0))
+            .unwrap_or(0.0);
         self.last_t_s = Some(t_s);
         if permission == Permission::Run {
             self.ref_time_s += dt;
@@ -240,13 +252,31 @@ impl ControllerCycle {
             // 000: the law reads the whole frame (gauges, currents, handle) and commands the
             // worm motors; it holds by itself when the handle or eq. (1) says so.
             let dq = self.estimator.estimate();
-            return match crate::laws::reedman::step_on_frame(g, &used, dq, self.period_s, now_ns, events) {
+            return match crate::laws::reedman::step_on_frame(
+                g,
+                &used,
+                dq,
+                self.period_s,
+                now_ns,
+                events,
+            ) {
                 Ok(o) => {
                     let x = self.arm.forward(q);
                     // The scenario's limits (angles, rates, tracking error); the joint-torque
                     // limit sees zero, the worm motors are limited by the law itself.
                     let error = (o.x_ref - x).norm();
-                    if self.watchdog.after_law(permission, &LawCheck { q, dq, tau: Vec2::zeros(), tracking_error_m: error }, now_ns, events) == Permission::Brake {
+                    if self.watchdog.after_law(
+                        permission,
+                        &LawCheck {
+                            q,
+                            dq,
+                            tau: Vec2::zeros(),
+                            tracking_error_m: error,
+                        },
+                        now_ns,
+                        events,
+                    ) == Permission::Brake
+                    {
                         return self.braking(q, o.x_ref, Some(&used), fresh);
                     }
                     CycleOutput {
@@ -296,7 +326,8 @@ impl ControllerCycle {
                     tau: out.tau,
                     tracking_error_m: error,
                 };
-                if self.watchdog.after_law(permission, &check, now_ns, events) == Permission::Brake {
+                if self.watchdog.after_law(permission, &check, now_ns, events) == Permission::Brake
+                {
                     return self.safe_stop(t_s, q, x_ref, &used, fresh);
                 }
                 let act = self.actuator.command(out.tau);
@@ -343,7 +374,14 @@ impl ControllerCycle {
 
     /// After a latched fault: hold where the arm was for `hold_before_brake_s` if the sensors
     /// are still trustworthy (torque clamped to the limits), then brake.
-    fn safe_stop(&mut self, t_s: f64, q: Vec2, x_ref: Vec2, used: &SensorFrame, fresh: bool) -> CycleOutput {
+    fn safe_stop(
+        &mut self,
+        t_s: f64,
+        q: Vec2,
+        x_ref: Vec2,
+        used: &SensorFrame,
+        fresh: bool,
+    ) -> CycleOutput {
         let sensor_fault = matches!(
             self.fault(),
             Some("sensor_stale" | "invalid_frame" | "sequence_gap" | "plant_braked") | None
@@ -396,7 +434,13 @@ impl ControllerCycle {
         }
     }
 
-    fn braking(&self, q: Vec2, x_ref: Vec2, used: Option<&SensorFrame>, fresh: bool) -> CycleOutput {
+    fn braking(
+        &self,
+        q: Vec2,
+        x_ref: Vec2,
+        used: Option<&SensorFrame>,
+        fresh: bool,
+    ) -> CycleOutput {
         let act = self.actuator.command(Vec2::zeros());
         CycleOutput {
             tau: Vec2::zeros(),

@@ -77,13 +77,25 @@ impl DeadlineWatch {
 
     /// Takes one cycle: `skipped` releases that passed unrun before it, and whether it missed
     /// its own deadline. Returns true if the fault latched now or earlier.
-    pub fn on_cycle(&mut self, skipped: u64, missed: bool, now_ns: u64, events: &mut EventLog) -> bool {
+    pub fn on_cycle(
+        &mut self,
+        skipped: u64,
+        missed: bool,
+        now_ns: u64,
+        events: &mut EventLog,
+    ) -> bool {
         self.push(missed || skipped > 0);
         if !self.fault {
             let reason = if self.consecutive >= self.policy.max_consecutive {
-                Some(("deadline misses in a row reached the limit", self.consecutive))
+                Some((
+                    "deadline misses in a row reached the limit",
+                    self.consecutive,
+                ))
             } else if self.in_window > self.policy.max_in_window {
-                Some(("too many deadline misses in the sliding window", self.in_window))
+                Some((
+                    "too many deadline misses in the sliding window",
+                    self.in_window,
+                ))
             } else {
                 None
             };
@@ -141,7 +153,10 @@ mod tests {
         let (mut w, mut ev) = (watch(), EventLog::with_capacity(4));
         // A 6 ms hypervisor stall at 1 kHz: one late cycle, then 5 releases skipped.
         assert!(!w.on_cycle(0, true, 0, &mut ev));
-        assert!(!w.on_cycle(5, false, 1, &mut ev), "a single stall must not latch");
+        assert!(
+            !w.on_cycle(5, false, 1, &mut ev),
+            "a single stall must not latch"
+        );
         assert!(!w.on_cycle(0, false, 2, &mut ev));
         // Every cycle late: latched on the third.
         assert!(!w.on_cycle(1, false, 3, &mut ev));

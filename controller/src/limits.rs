@@ -40,34 +40,61 @@ impl LimitWatch {
         self.fault
     }
 
-    fn violation(&self, q: Vec2, dq: Vec2, tau: Vec2, tracking_error_m: f64) -> Option<(&'static str, f64)> {
+    fn violation(
+        &self,
+        q: Vec2,
+        dq: Vec2,
+        tau: Vec2,
+        tracking_error_m: f64,
+    ) -> Option<(&'static str, f64)> {
         let l = &self.limits;
         for i in 0..2 {
             if let Some(min) = l.q_min {
                 if q[i] < min[i] {
-                    return Some((["joint 1 below q_min (rad)", "joint 2 below q_min (rad)"][i], q[i]));
+                    return Some((
+                        ["joint 1 below q_min (rad)", "joint 2 below q_min (rad)"][i],
+                        q[i],
+                    ));
                 }
             }
             if let Some(max) = l.q_max {
                 if q[i] > max[i] {
-                    return Some((["joint 1 above q_max (rad)", "joint 2 above q_max (rad)"][i], q[i]));
+                    return Some((
+                        ["joint 1 above q_max (rad)", "joint 2 above q_max (rad)"][i],
+                        q[i],
+                    ));
                 }
             }
             if let Some(max) = l.dq_max {
                 if dq[i].abs() > max[i] {
-                    return Some((["joint 1 faster than dq_max (rad/s)", "joint 2 faster than dq_max (rad/s)"][i], dq[i]));
+                    return Some((
+                        [
+                            "joint 1 faster than dq_max (rad/s)",
+                            "joint 2 faster than dq_max (rad/s)",
+                        ][i],
+                        dq[i],
+                    ));
                 }
             }
             if let Some(max) = l.tau_max {
                 // NaN compares false either way: a NaN torque is a violation too.
                 if tau[i].is_nan() || tau[i].abs() > max[i] {
-                    return Some((["joint 1 torque command above tau_max (N m)", "joint 2 torque command above tau_max (N m)"][i], tau[i]));
+                    return Some((
+                        [
+                            "joint 1 torque command above tau_max (N m)",
+                            "joint 2 torque command above tau_max (N m)",
+                        ][i],
+                        tau[i],
+                    ));
                 }
             }
         }
         if let Some(max) = l.tracking_error_max_m {
             if tracking_error_m > max {
-                return Some(("tracking error above tracking_error_max_m (m)", tracking_error_m));
+                return Some((
+                    "tracking error above tracking_error_max_m (m)",
+                    tracking_error_m,
+                ));
             }
         }
         None
@@ -75,7 +102,15 @@ impl LimitWatch {
 
     /// Checks one cycle's measured state, commanded torque and tracking error; returns true
     /// if a limit is (or was) exceeded.
-    pub fn check(&mut self, q: Vec2, dq: Vec2, tau: Vec2, tracking_error_m: f64, now_ns: u64, events: &mut EventLog) -> bool {
+    pub fn check(
+        &mut self,
+        q: Vec2,
+        dq: Vec2,
+        tau: Vec2,
+        tracking_error_m: f64,
+        now_ns: u64,
+        events: &mut EventLog,
+    ) -> bool {
         if self.fault.is_some() {
             return true;
         }
@@ -111,32 +146,95 @@ mod tests {
     #[test]
     fn within_limits_nothing_happens() {
         let (mut w, mut ev) = (LimitWatch::new(limits()), EventLog::with_capacity(4));
-        assert!(!w.check(Vec2::new(0.0, 1.0), Vec2::new(1.0, -1.0), Vec2::new(0.5, -0.4), 0.001, 0, &mut ev));
+        assert!(!w.check(
+            Vec2::new(0.0, 1.0),
+            Vec2::new(1.0, -1.0),
+            Vec2::new(0.5, -0.4),
+            0.001,
+            0,
+            &mut ev
+        ));
         assert!(ev.events().is_empty());
     }
 
     #[test]
     fn each_limit_latches_with_its_reason() {
         let cases = [
-            (Vec2::new(0.0, -0.2), Vec2::zeros(), Vec2::zeros(), 0.0, "joint 2 below q_min (rad)"),
-            (Vec2::new(3.1, 1.0), Vec2::zeros(), Vec2::zeros(), 0.0, "joint 1 above q_max (rad)"),
-            (Vec2::new(0.0, 1.0), Vec2::new(0.0, -11.0), Vec2::zeros(), 0.0, "joint 2 faster than dq_max (rad/s)"),
-            (Vec2::new(0.0, 1.0), Vec2::zeros(), Vec2::new(-1.5, 0.0), 0.0, "joint 1 torque command above tau_max (N m)"),
-            (Vec2::new(0.0, 1.0), Vec2::zeros(), Vec2::new(f64::NAN, 0.0), 0.0, "joint 1 torque command above tau_max (N m)"),
-            (Vec2::new(0.0, 1.0), Vec2::zeros(), Vec2::zeros(), 0.02, "tracking error above tracking_error_max_m (m)"),
+            (
+                Vec2::new(0.0, -0.2),
+                Vec2::zeros(),
+                Vec2::zeros(),
+                0.0,
+                "joint 2 below q_min (rad)",
+            ),
+            (
+                Vec2::new(3.1, 1.0),
+                Vec2::zeros(),
+                Vec2::zeros(),
+                0.0,
+                "joint 1 above q_max (rad)",
+            ),
+            (
+                Vec2::new(0.0, 1.0),
+                Vec2::new(0.0, -11.0),
+                Vec2::zeros(),
+                0.0,
+                "joint 2 faster than dq_max (rad/s)",
+            ),
+            (
+                Vec2::new(0.0, 1.0),
+                Vec2::zeros(),
+                Vec2::new(-1.5, 0.0),
+                0.0,
+                "joint 1 torque command above tau_max (N m)",
+            ),
+            (
+                Vec2::new(0.0, 1.0),
+                Vec2::zeros(),
+                Vec2::new(f64::NAN, 0.0),
+                0.0,
+                "joint 1 torque command above tau_max (N m)",
+            ),
+            (
+                Vec2::new(0.0, 1.0),
+                Vec2::zeros(),
+                Vec2::zeros(),
+                0.02,
+                "tracking error above tracking_error_max_m (m)",
+            ),
         ];
         for (q, dq, tau, e, reason) in cases {
             let (mut w, mut ev) = (LimitWatch::new(limits()), EventLog::with_capacity(4));
             assert!(w.check(q, dq, tau, e, 7, &mut ev), "{reason}");
             assert_eq!(ev.events()[0].kind, "limit_exceeded");
             assert_eq!(ev.events()[0].reason, reason);
-            assert!(w.check(Vec2::new(0.0, 1.0), Vec2::zeros(), Vec2::zeros(), 0.0, 8, &mut ev), "latched");
+            assert!(
+                w.check(
+                    Vec2::new(0.0, 1.0),
+                    Vec2::zeros(),
+                    Vec2::zeros(),
+                    0.0,
+                    8,
+                    &mut ev
+                ),
+                "latched"
+            );
         }
     }
 
     #[test]
     fn absent_limits_are_not_checked() {
-        let (mut w, mut ev) = (LimitWatch::new(Limits::default()), EventLog::with_capacity(4));
-        assert!(!w.check(Vec2::new(100.0, -100.0), Vec2::new(1e3, 1e3), Vec2::new(1e3, 1e3), 1.0, 0, &mut ev));
+        let (mut w, mut ev) = (
+            LimitWatch::new(Limits::default()),
+            EventLog::with_capacity(4),
+        );
+        assert!(!w.check(
+            Vec2::new(100.0, -100.0),
+            Vec2::new(1e3, 1e3),
+            Vec2::new(1e3, 1e3),
+            1.0,
+            0,
+            &mut ev
+        ));
     }
 }

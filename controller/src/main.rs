@@ -12,7 +12,11 @@ use std::process::ExitCode;
 static ALLOCATOR: CountingAllocator = CountingAllocator;
 
 #[derive(Parser)]
-#[command(name = "controller", version, about = "Hard-periodic controller of a 2-DOF arm over iceoryx2")]
+#[command(
+    name = "controller",
+    version,
+    about = "Hard-periodic controller of a 2-DOF arm over iceoryx2"
+)]
 struct Cli {
     /// Scenario file (default: the built-in default scenario).
     #[arg(long)]

@@ -123,17 +123,17 @@ pub fn run_controller_with(
     let sensor_service = open_service::<SensorFrame>(&node, arm)?;
     let command_service = open_service::<CommandFrame>(&node, arm)?;
     let telemetry_service = open_service::<TelemetryFrame>(&node, arm)?;
-    let commands = command_service
-        .publisher_builder()
-        .create()
-        .map_err(|e| publisher_refused(arm, service_name(arm, ServiceKind::Command), e.to_string()))?;
-    let sensors = sensor_service
-        .subscriber_builder()
-        .create()
-        .map_err(|e| IpcError::SubscriberCreate {
-            service: service_name(arm, ServiceKind::Sensor),
-            reason: e.to_string(),
-        })?;
+    let commands = command_service.publisher_builder().create().map_err(|e| {
+        publisher_refused(arm, service_name(arm, ServiceKind::Command), e.to_string())
+    })?;
+    let sensors =
+        sensor_service
+            .subscriber_builder()
+            .create()
+            .map_err(|e| IpcError::SubscriberCreate {
+                service: service_name(arm, ServiceKind::Sensor),
+                reason: e.to_string(),
+            })?;
     // Telemetry is lossy and optional: a refused publisher (a second recorder) is not fatal.
     let telemetry_pub = telemetry_service.publisher_builder().create().ok();
 
@@ -194,8 +194,11 @@ pub fn run_controller_with(
     let my_pid = std::process::id();
     // SIGUSR1 is the operator's stop button: a controlled stop, latched, reported.
     let operator_stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
-    signal_hook::flag::register(signal_hook::consts::SIGUSR1, std::sync::Arc::clone(&operator_stop))
-        .map_err(armloop_rt::RtError::Signals)?;
+    signal_hook::flag::register(
+        signal_hook::consts::SIGUSR1,
+        std::sync::Arc::clone(&operator_stop),
+    )
+    .map_err(armloop_rt::RtError::Signals)?;
     if inject.rearm {
         cycle.expect_rearm(REARM_CYCLES as u32 + 10);
         events.push(armloop_rt::Event {
@@ -290,7 +293,12 @@ pub fn run_controller_with(
             cycle.on_deadline(release.skipped, missed, published_ns, &mut events);
             if out.fresh {
                 sensor_frames += 1;
-                timing.record_sensor(out.sensor_sample_ns, read_ns, published_ns, out.round_trip_ns);
+                timing.record_sensor(
+                    out.sensor_sample_ns,
+                    read_ns,
+                    published_ns,
+                    out.round_trip_ns,
+                );
             }
             if let Some(f) = newest.as_ref() {
                 command_frames_lost = f.command_frames_lost;
@@ -357,7 +365,11 @@ pub fn run_controller_with(
         timing: {
             let sensor_skipped = sensor_trigger.as_ref().map_or(0, |t| t.skipped_total());
             // In sensor mode the ticker only paces the final brake commands: not a skip count.
-            let skipped = if sensor_mode { sensor_skipped } else { ticker.skipped_total() };
+            let skipped = if sensor_mode {
+                sensor_skipped
+            } else {
+                ticker.skipped_total()
+            };
             let mut t = timing.summary(skipped);
             t.trigger = scenario.timing.trigger.as_str().to_string();
             t

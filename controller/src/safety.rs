@@ -81,7 +81,14 @@ impl SensorWatchdog {
         self.last_sequence
     }
 
-    fn latch(&mut self, kind: &'static str, reason: &'static str, value: f64, t_ns: u64, events: &mut EventLog) {
+    fn latch(
+        &mut self,
+        kind: &'static str,
+        reason: &'static str,
+        value: f64,
+        t_ns: u64,
+        events: &mut EventLog,
+    ) {
         if self.fault.is_none() {
             self.fault = Some(kind);
             events.push(Event {
@@ -97,7 +104,13 @@ impl SensorWatchdog {
     /// The plant process is gone (seen by [`armloop_rt::PeerWatch`]): latch `sensor_stale` now
     /// instead of waiting for the stale-frame limit.
     pub fn peer_died(&mut self, now_ns: u64, events: &mut EventLog) {
-        self.latch("sensor_stale", "the plant process exited (no more sensor frames will come)", 0.0, now_ns, events);
+        self.latch(
+            "sensor_stale",
+            "the plant process exited (no more sensor frames will come)",
+            0.0,
+            now_ns,
+            events,
+        );
     }
 
     /// After an explicit re-arm, the plant still reports its latched brake for the frames it
@@ -109,11 +122,22 @@ impl SensorWatchdog {
     /// The operator's stop: latched like any fault, but the sensors stay trustworthy, so the
     /// cycle holds before it brakes.
     pub fn operator_stop(&mut self, now_ns: u64, events: &mut EventLog) {
-        self.latch("operator_stop", "the operator stopped the arm (SIGUSR1)", 0.0, now_ns, events);
+        self.latch(
+            "operator_stop",
+            "the operator stopped the arm (SIGUSR1)",
+            0.0,
+            now_ns,
+            events,
+        );
     }
 
     /// Judges this cycle's newest received frame (`None`: nothing new arrived).
-    pub fn check(&mut self, frame: Option<&SensorFrame>, now_ns: u64, events: &mut EventLog) -> SensorVerdict {
+    pub fn check(
+        &mut self,
+        frame: Option<&SensorFrame>,
+        now_ns: u64,
+        events: &mut EventLog,
+    ) -> SensorVerdict {
         if self.fault.is_some() {
             return SensorVerdict::Fault;
         }
@@ -122,7 +146,13 @@ impl SensorWatchdog {
         if self.gap_to_report > 0 {
             let lost = self.gap_to_report as f64;
             self.gap_to_report = 0;
-            self.latch("sequence_gap", "sensor frames missing from the sequence (lost)", lost, now_ns, events);
+            self.latch(
+                "sequence_gap",
+                "sensor frames missing from the sequence (lost)",
+                lost,
+                now_ns,
+                events,
+            );
             return SensorVerdict::Fault;
         }
         let mut verdict = SensorVerdict::Held;
@@ -132,7 +162,13 @@ impl SensorWatchdog {
                     self.invalid_frames += 1;
                     self.invalid_in_a_row += 1;
                     if self.invalid_in_a_row >= self.invalid_limit {
-                        self.latch("invalid_frame", "invalid sensor frames in a row reached the limit", f64::from(self.invalid_in_a_row), now_ns, events);
+                        self.latch(
+                            "invalid_frame",
+                            "invalid sensor frames in a row reached the limit",
+                            f64::from(self.invalid_in_a_row),
+                            now_ns,
+                            events,
+                        );
                         return SensorVerdict::Fault;
                     }
                 }
@@ -144,14 +180,21 @@ impl SensorWatchdog {
                     // The drive latched a brake of its own (our commands went stale or were
                     // rejected): stop too, rather than command into a held arm.
                     let latched = f.has(sensor_status::BRAKED)
-                        && (f.has(sensor_status::COMMAND_STALE) || f.has(sensor_status::INVALID_COMMANDS));
+                        && (f.has(sensor_status::COMMAND_STALE)
+                            || f.has(sensor_status::INVALID_COMMANDS));
                     if self.rearm_grace > 0 {
                         self.rearm_grace -= 1;
                         if !latched {
                             self.rearm_grace = 0;
                         }
                     } else if latched {
-                        self.latch("plant_braked", "the plant reports a latched brake (stale or invalid commands)", 0.0, now_ns, events);
+                        self.latch(
+                            "plant_braked",
+                            "the plant reports a latched brake (stale or invalid commands)",
+                            0.0,
+                            now_ns,
+                            events,
+                        );
                         return SensorVerdict::Fault;
                     }
                 }
@@ -162,7 +205,13 @@ impl SensorWatchdog {
             self.held_cycles += 1;
             self.cycles_without_new += 1;
             if self.cycles_without_new >= self.stale_limit_cycles {
-                self.latch("sensor_stale", "no new sensor frame for this many cycles", f64::from(self.cycles_without_new), now_ns, events);
+                self.latch(
+                    "sensor_stale",
+                    "no new sensor frame for this many cycles",
+                    f64::from(self.cycles_without_new),
+                    now_ns,
+                    events,
+                );
                 return SensorVerdict::Fault;
             }
         }
@@ -186,11 +235,19 @@ mod tests {
         let mut ev = EventLog::with_capacity(8);
         assert_eq!(w.check(Some(&frame(1)), 0, &mut ev), SensorVerdict::Fresh);
         assert_eq!(w.check(None, 1, &mut ev), SensorVerdict::Held);
-        assert_eq!(w.check(Some(&frame(1)), 2, &mut ev), SensorVerdict::Held, "same sequence is not new");
+        assert_eq!(
+            w.check(Some(&frame(1)), 2, &mut ev),
+            SensorVerdict::Held,
+            "same sequence is not new"
+        );
         assert_eq!(w.check(None, 3, &mut ev), SensorVerdict::Fault);
         assert_eq!(ev.events()[0].kind, "sensor_stale");
         assert_eq!(ev.events()[0].t_ns, 3);
-        assert_eq!(w.check(Some(&frame(2)), 4, &mut ev), SensorVerdict::Fault, "latched");
+        assert_eq!(
+            w.check(Some(&frame(2)), 4, &mut ev),
+            SensorVerdict::Fault,
+            "latched"
+        );
         assert_eq!(ev.events().len(), 1);
     }
 
@@ -200,7 +257,11 @@ mod tests {
         let mut ev = EventLog::with_capacity(8);
         let mut f = frame(1);
         f.status = sensor_status::BRAKED | sensor_status::WAITING_FOR_COMMAND;
-        assert_eq!(w.check(Some(&f), 0, &mut ev), SensorVerdict::Fresh, "waiting for the first command is normal");
+        assert_eq!(
+            w.check(Some(&f), 0, &mut ev),
+            SensorVerdict::Fresh,
+            "waiting for the first command is normal"
+        );
         let mut f = frame(2);
         f.status = sensor_status::BRAKED | sensor_status::COMMAND_STALE;
         assert_eq!(w.check(Some(&f), 1, &mut ev), SensorVerdict::Fault);
@@ -216,7 +277,10 @@ mod tests {
         }
         w.check(Some(&frame(3)), 0, &mut ev);
         w.check(Some(&frame(7)), 1, &mut ev);
-        assert_eq!(w.frames_lost, 3, "4, 5, 6 never arrived; 2 was only superseded");
+        assert_eq!(
+            w.frames_lost, 3,
+            "4, 5, 6 never arrived; 2 was only superseded"
+        );
         assert_eq!(w.check(Some(&frame(7)), 2, &mut ev), SensorVerdict::Fault);
         assert_eq!(ev.events()[0].kind, "sequence_gap");
         let mut w = SensorWatchdog::new(10, 2);

@@ -95,8 +95,10 @@ pub fn start(dir: Option<&Path>) -> std::io::Result<(TelemetrySink, TelemetryWri
                         write_row(w, &f)?;
                     }
                     if let Some(h) = hlog.as_mut() {
-                        h.record(0, f.release_ns, f.wakeup_latency_ns).map_err(hlog_error)?;
-                        h.record(1, f.release_ns, f.execution_ns).map_err(hlog_error)?;
+                        h.record(0, f.release_ns, f.wakeup_latency_ns)
+                            .map_err(hlog_error)?;
+                        h.record(1, f.release_ns, f.execution_ns)
+                            .map_err(hlog_error)?;
                         if f.sensor_sequence != 0 && f.sensor_sequence != last_sensor_sequence {
                             h.record(2, f.release_ns, f.sensor_to_command_ns)
                                 .map_err(hlog_error)?;

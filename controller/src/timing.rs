@@ -66,7 +66,13 @@ impl ControllerTiming {
     }
 
     /// Records the latencies of a fresh sensor frame.
-    pub fn record_sensor(&mut self, sample_ns: u64, read_ns: u64, published_ns: u64, round_trip_ns: u64) {
+    pub fn record_sensor(
+        &mut self,
+        sample_ns: u64,
+        read_ns: u64,
+        published_ns: u64,
+        round_trip_ns: u64,
+    ) {
         self.sensor_age.record_ns(read_ns.saturating_sub(sample_ns));
         self.sensor_to_command
             .record_ns(published_ns.saturating_sub(sample_ns));

@@ -62,7 +62,12 @@ mod tests {
     #[test]
     fn matches_the_two_pass_formulas() {
         let data: Vec<[f64; 2]> = (0..100)
-            .map(|i| [(i as f64 * 0.37).sin() * 1e-3, (i as f64 * 0.11).cos() * 2e-3])
+            .map(|i| {
+                [
+                    (i as f64 * 0.37).sin() * 1e-3,
+                    (i as f64 * 0.11).cos() * 2e-3,
+                ]
+            })
             .collect();
         let mut s = TrackingStats::default();
         data.iter().for_each(|e| s.add(*e));

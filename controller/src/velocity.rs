@@ -80,11 +80,20 @@ mod tests {
 
     #[test]
     fn the_observer_converges_to_the_slope_of_a_ramp() {
-        let mut e = VelocityEstimator::new(&VelocityEstimatorConfig::Observer { bandwidth_hz: 20.0 });
+        let mut e =
+            VelocityEstimator::new(&VelocityEstimatorConfig::Observer { bandwidth_hz: 20.0 });
         for k in 0..2000 {
-            e.step(Vec2::new(k as f64 * 1e-3 * 0.7, -(k as f64) * 1e-3), None, 1e-3);
+            e.step(
+                Vec2::new(k as f64 * 1e-3 * 0.7, -(k as f64) * 1e-3),
+                None,
+                1e-3,
+            );
         }
-        assert!((e.estimate() - Vec2::new(0.7, -1.0)).norm() < 1e-6, "{:?}", e.estimate());
+        assert!(
+            (e.estimate() - Vec2::new(0.7, -1.0)).norm() < 1e-6,
+            "{:?}",
+            e.estimate()
+        );
     }
 
     #[test]

@@ -101,7 +101,11 @@ impl Watchdog {
     pub fn fault(&self) -> Option<&'static str> {
         self.sensor
             .fault()
-            .or(if self.deadline.fault() { Some("deadline_fault") } else { None })
+            .or(if self.deadline.fault() {
+                Some("deadline_fault")
+            } else {
+                None
+            })
             .or(self.limits.fault().map(|_| "limit_exceeded"))
     }
 
@@ -126,9 +130,15 @@ impl Watchdog {
         };
         if state != self.handle_state {
             let event = match state {
-                HandleState::Released => Some(("deadman_released", "the handle's dead-man switch opened: holding")),
+                HandleState::Released => Some((
+                    "deadman_released",
+                    "the handle's dead-man switch opened: holding",
+                )),
                 HandleState::BelowMin => Some(("force_below_min", "|F_u| below F_u,min: holding")),
-                HandleState::OverMax => Some(("force_over_max", "ALARM: |F_u| above the maximum allowable force: guided motion stopped")),
+                HandleState::OverMax => Some((
+                    "force_over_max",
+                    "ALARM: |F_u| above the maximum allowable force: guided motion stopped",
+                )),
                 HandleState::Ok => None,
             };
             if let Some((kind, reason)) = event {
@@ -146,12 +156,22 @@ impl Watchdog {
     }
 
     /// Judges the newest frame (`None`: nothing new) before the law runs.
-    pub fn before_law(&mut self, frame: Option<&SensorFrame>, last_used: Option<&SensorFrame>, now_ns: u64, events: &mut EventLog) -> (SensorVerdict, Permission) {
+    pub fn before_law(
+        &mut self,
+        frame: Option<&SensorFrame>,
+        last_used: Option<&SensorFrame>,
+        now_ns: u64,
+        events: &mut EventLog,
+    ) -> (SensorVerdict, Permission) {
         let verdict = self.sensor.check(frame, now_ns, events);
         if verdict == SensorVerdict::Fault || self.fault().is_some() {
             return (SensorVerdict::Fault, Permission::Brake);
         }
-        let Some(f) = (if verdict == SensorVerdict::Fresh { frame } else { last_used }) else {
+        let Some(f) = (if verdict == SensorVerdict::Fresh {
+            frame
+        } else {
+            last_used
+        }) else {
             return (verdict, Permission::Hold);
         };
         if self.handle_check(f, now_ns, events) {
@@ -162,9 +182,17 @@ impl Watchdog {
     }
 
     /// Checks the law's result against the limits; returns the final permission.
-    pub fn after_law(&mut self, permission: Permission, c: &LawCheck, now_ns: u64, events: &mut EventLog) -> Permission {
+    pub fn after_law(
+        &mut self,
+        permission: Permission,
+        c: &LawCheck,
+        now_ns: u64,
+        events: &mut EventLog,
+    ) -> Permission {
         if permission == Permission::Brake
-            || self.limits.check(c.q, c.dq, c.tau, c.tracking_error_m, now_ns, events)
+            || self
+                .limits
+                .check(c.q, c.dq, c.tau, c.tracking_error_m, now_ns, events)
         {
             Permission::Brake
         } else {

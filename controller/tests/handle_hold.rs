@@ -38,7 +38,12 @@ fn releasing_the_handle_freezes_the_reference_in_the_same_cycle() {
     let mut seq = 0;
     for k in 0..1500u64 {
         seq += 1;
-        let out = c.step(k as f64 * 1e-3, k * 1_000_000, Some(&frame(seq, &s, true, 10.0)), &mut ev);
+        let out = c.step(
+            k as f64 * 1e-3,
+            k * 1_000_000,
+            Some(&frame(seq, &s, true, 10.0)),
+            &mut ev,
+        );
         assert_eq!(out.flags & command_flags::ENABLE, command_flags::ENABLE);
     }
     let t_before = c.reference_time_s();
@@ -53,18 +58,48 @@ fn releasing_the_handle_freezes_the_reference_in_the_same_cycle() {
         for k in 0..200u64 {
             seq += 1;
             let t = (1500 + seq) as f64 * 1e-3;
-            let out = c.step(t, seq * 1_000_000, Some(&frame(seq, &s, closed, force)), &mut ev);
-            assert_eq!(c.reference_time_s(), t0, "{label}: the reference moved on cycle {k}");
-            assert_eq!(out.flags & command_flags::BRAKE, 0, "{label}: a hold is not a brake");
+            let out = c.step(
+                t,
+                seq * 1_000_000,
+                Some(&frame(seq, &s, closed, force)),
+                &mut ev,
+            );
+            assert_eq!(
+                c.reference_time_s(),
+                t0,
+                "{label}: the reference moved on cycle {k}"
+            );
+            assert_eq!(
+                out.flags & command_flags::BRAKE,
+                0,
+                "{label}: a hold is not a brake"
+            );
         }
         assert_eq!(ev.events()[n_events].kind, kind, "{label}");
-        assert_eq!(ev.events().len(), n_events + 1, "{label}: one event per transition");
+        assert_eq!(
+            ev.events().len(),
+            n_events + 1,
+            "{label}: one event per transition"
+        );
         // Hand back on: the reference goes on from where it stopped.
         seq += 1;
-        c.step((1500 + seq) as f64 * 1e-3, seq * 1_000_000, Some(&frame(seq, &s, true, 10.0)), &mut ev);
+        c.step(
+            (1500 + seq) as f64 * 1e-3,
+            seq * 1_000_000,
+            Some(&frame(seq, &s, true, 10.0)),
+            &mut ev,
+        );
         seq += 1;
-        c.step((1500 + seq) as f64 * 1e-3, seq * 1_000_000, Some(&frame(seq, &s, true, 10.0)), &mut ev);
-        assert!(c.reference_time_s() > t0 && c.reference_time_s() < t0 + 0.01, "{label}");
+        c.step(
+            (1500 + seq) as f64 * 1e-3,
+            seq * 1_000_000,
+            Some(&frame(seq, &s, true, 10.0)),
+            &mut ev,
+        );
+        assert!(
+            c.reference_time_s() > t0 && c.reference_time_s() < t0 + 0.01,
+            "{label}"
+        );
     }
 }
 
@@ -75,7 +110,12 @@ fn without_a_handle_configured_no_hand_is_needed() {
     let mut c = ControllerCycle::from_scenario(&s).unwrap();
     let mut ev = EventLog::with_capacity(8);
     for k in 1..100u64 {
-        c.step(k as f64 * 1e-3, k * 1_000_000, Some(&frame(k, &s, false, 0.0)), &mut ev);
+        c.step(
+            k as f64 * 1e-3,
+            k * 1_000_000,
+            Some(&frame(k, &s, false, 0.0)),
+            &mut ev,
+        );
     }
     assert!(c.reference_time_s() > 0.09);
     assert!(ev.events().is_empty());
@@ -100,11 +140,22 @@ fn a_latched_limit_fault_holds_where_the_arm_was_then_brakes() {
         if c.fault().is_some() {
             let t0 = *fault_at.get_or_insert(k);
             if k - t0 < 100 {
-                assert_eq!(out.flags & command_flags::ENABLE, command_flags::ENABLE, "cycle {k}: the hold is active");
-                assert!(out.tau.iter().all(|t| t.abs() <= 0.05), "cycle {k}: hold torque above the limit");
+                assert_eq!(
+                    out.flags & command_flags::ENABLE,
+                    command_flags::ENABLE,
+                    "cycle {k}: the hold is active"
+                );
+                assert!(
+                    out.tau.iter().all(|t| t.abs() <= 0.05),
+                    "cycle {k}: hold torque above the limit"
+                );
                 held += 1;
             } else {
-                assert_eq!(out.flags & command_flags::BRAKE, command_flags::BRAKE, "cycle {k}: brakes after the hold");
+                assert_eq!(
+                    out.flags & command_flags::BRAKE,
+                    command_flags::BRAKE,
+                    "cycle {k}: brakes after the hold"
+                );
                 assert_eq!(out.tau, arm_model::Vec2::zeros());
             }
         }

@@ -63,17 +63,19 @@ fn step() -> impl Strategy<Value = Step> {
         -2.2f64..2.2,
         -1.1f64..1.1,
     )
-        .prop_map(|(frame_kind, nan, plant_braked, deadman_closed, force, skipped, late, q, tau)| Step {
-            frame_kind,
-            nan,
-            plant_braked,
-            deadman_closed,
-            force,
-            skipped,
-            late,
-            q,
-            tau,
-        })
+        .prop_map(
+            |(frame_kind, nan, plant_braked, deadman_closed, force, skipped, late, q, tau)| Step {
+                frame_kind,
+                nan,
+                plant_braked,
+                deadman_closed,
+                force,
+                skipped,
+                late,
+                q,
+                tau,
+            },
+        )
 }
 
 proptest! {

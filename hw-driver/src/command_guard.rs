@@ -148,9 +148,9 @@ impl CommandGuard {
         self.state = match (self.state, wants_motion) {
             (_, false) => match self.state {
                 // A latched cause stays latched: a stop request does not clear it.
-                DriveState::Braked(c @ (BrakeCause::CommandStale | BrakeCause::InvalidCommands)) => {
-                    DriveState::Braked(c)
-                }
+                DriveState::Braked(
+                    c @ (BrakeCause::CommandStale | BrakeCause::InvalidCommands),
+                ) => DriveState::Braked(c),
                 _ => DriveState::Braked(BrakeCause::StopRequested),
             },
             (DriveState::WaitingForCommand | DriveState::Running, true) => DriveState::Running,
@@ -184,8 +184,10 @@ impl CommandGuard {
     /// The controller's process exited: brake now (`command_stale`), without waiting for the
     /// timeout. Latched like any stale brake.
     pub fn peer_died(&mut self, now_ns: u64, events: &mut EventLog) {
-        if matches!(self.state, DriveState::Running | DriveState::Braked(BrakeCause::StopRequested))
-            && self.state != DriveState::Braked(BrakeCause::CommandStale)
+        if matches!(
+            self.state,
+            DriveState::Running | DriveState::Braked(BrakeCause::StopRequested)
+        ) && self.state != DriveState::Braked(BrakeCause::CommandStale)
         {
             let was_running = self.state == DriveState::Running;
             self.state = DriveState::Braked(BrakeCause::CommandStale);
@@ -260,7 +262,11 @@ mod tests {
         g.on_command(&cmd(2, command_flags::ENABLE), 4 * MS, &mut ev);
         assert_eq!(g.decide(4 * MS, &mut ev), Decision::Brake);
         // A re-arm with a new sequence number does.
-        g.on_command(&cmd(3, command_flags::ENABLE | command_flags::REARM), 5 * MS, &mut ev);
+        g.on_command(
+            &cmd(3, command_flags::ENABLE | command_flags::REARM),
+            5 * MS,
+            &mut ev,
+        );
         assert!(matches!(g.decide(5 * MS, &mut ev), Decision::Apply(_)));
         assert_eq!(ev.events().last().map(|e| e.kind), Some("rearmed"));
     }
@@ -280,7 +286,11 @@ mod tests {
         let (mut g, mut ev) = (CommandGuard::new(3 * MS, 3), log());
         g.on_command(&cmd(5, command_flags::ENABLE), 0, &mut ev);
         assert!(!g.on_command(&cmd(5, command_flags::ENABLE), 2 * MS, &mut ev));
-        assert_eq!(g.decide(4 * MS, &mut ev), Decision::Brake, "the repeat did not refresh the timeout");
+        assert_eq!(
+            g.decide(4 * MS, &mut ev),
+            Decision::Brake,
+            "the repeat did not refresh the timeout"
+        );
         assert_eq!(g.duplicates, 1);
     }
 
@@ -299,7 +309,10 @@ mod tests {
         let mut bad = cmd(2, command_flags::ENABLE);
         bad.tau[0] = f64::NAN;
         assert!(!g.on_command(&bad, 1, &mut ev));
-        assert!(matches!(g.decide(1, &mut ev), Decision::Apply(a) if a.tau[0] == 0.1), "one invalid frame: keep the last valid command");
+        assert!(
+            matches!(g.decide(1, &mut ev), Decision::Apply(a) if a.tau[0] == 0.1),
+            "one invalid frame: keep the last valid command"
+        );
         bad.header.sequence = 3;
         g.on_command(&bad, 2, &mut ev);
         assert_eq!(g.decide(2, &mut ev), Decision::Brake);

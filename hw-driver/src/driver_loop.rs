@@ -8,17 +8,15 @@
 use crate::command_guard::{CommandGuard, Decision, DriveState};
 use crate::error::DriverError;
 use crate::hardware::{Hardware, SensorReading};
+use crate::options::DriverOptions;
 use crate::report::DriverReport;
 use crate::timing_log::TickSample;
-use crate::options::DriverOptions;
 use armloop_rt::{
-    apply_rt_setup, Clock, EventLog, LatencyHistogram, MonotonicClock, RtRequest,
-    TerminationFlag, Ticker,
+    apply_rt_setup, Clock, EventLog, LatencyHistogram, MonotonicClock, RtRequest, TerminationFlag,
+    Ticker,
 };
+use ipc_types::{create_node, open_service, sensor_status, CommandFrame, IpcError, SensorFrame};
 use ipc_types::{EventKind, EventSignal, EventWait};
-use ipc_types::{
-    create_node, open_service, sensor_status, CommandFrame, IpcError, SensorFrame,
-};
 
 /// How the driver loop runs.
 #[derive(Debug, Clone)]
@@ -79,7 +77,12 @@ fn refused_publisher(arm: &str, role: &str, service: &str, reason: String) -> Ip
         reason: if reason.contains("ExceedsMaxSupportedPublishers") {
             let running: Vec<String> = ipc_types::list_nodes()
                 .into_iter()
-                .filter(|p| p.alive && p.arm() == arm && p.role() != "controller" && p.pid != std::process::id() as i32)
+                .filter(|p| {
+                    p.alive
+                        && p.arm() == arm
+                        && p.role() != "controller"
+                        && p.pid != std::process::id() as i32
+                })
                 .map(|p| format!("{} (pid {})", p.name, p.pid))
                 .collect();
             format!(
@@ -118,19 +121,28 @@ pub fn run_driver_with<H: Hardware>(
         .publisher_builder()
         .create()
         .map_err(|e| refused_publisher(&cfg.arm_name, &cfg.role, &sensor_name, e.to_string()))?;
-    let subscriber = command_service
-        .subscriber_builder()
-        .create()
-        .map_err(|e| IpcError::SubscriberCreate {
-            service: command_name,
-            reason: e.to_string(),
-        })?;
+    let subscriber =
+        command_service
+            .subscriber_builder()
+            .create()
+            .map_err(|e| IpcError::SubscriberCreate {
+                service: command_name,
+                reason: e.to_string(),
+            })?;
 
     // Sensor-triggered mode: wake the controller on each frame, wait for its answer.
     let (sensor_signal, command_wait) = if opts.sensor_triggered {
         (
-            Some(EventSignal::attach(&node, &cfg.arm_name, EventKind::SensorEvent)?),
-            Some(EventWait::attach(&node, &cfg.arm_name, EventKind::CommandEvent)?),
+            Some(EventSignal::attach(
+                &node,
+                &cfg.arm_name,
+                EventKind::SensorEvent,
+            )?),
+            Some(EventWait::attach(
+                &node,
+                &cfg.arm_name,
+                EventKind::CommandEvent,
+            )?),
         )
     } else {
         (None, None)
@@ -141,7 +153,11 @@ pub fn run_driver_with<H: Hardware>(
         opts.command_wait_ns.min(cfg.period_ns)
     };
     let mut expect_command = false;
-    let trigger = if opts.sensor_triggered { "sensor" } else { "timer" };
+    let trigger = if opts.sensor_triggered {
+        "sensor"
+    } else {
+        "timer"
+    };
     let (mut timing_sink, timing_writer) = crate::timing_log::start(
         opts.hlog_dir.as_deref(),
         format!("{} of arm {}, {trigger} trigger", cfg.role, cfg.arm_name),
@@ -238,14 +254,20 @@ pub fn run_driver_with<H: Hardware>(
                 if cmd.header.echo_sample_time_ns > 0 {
                     last_round_trip_ns = rx_ns.saturating_sub(cmd.header.echo_sample_time_ns);
                     round_trip.record_ns(last_round_trip_ns);
-                    timing_sink.push(TickSample::round_trip(release.release_ns, last_round_trip_ns));
+                    timing_sink.push(TickSample::round_trip(
+                        release.release_ns,
+                        last_round_trip_ns,
+                    ));
                 }
                 command_this_tick = true;
             }
         }
 
         expect_command = command_this_tick;
-        timing_sink.push(TickSample::tick(release.release_ns, release.wakeup_latency_ns()));
+        timing_sink.push(TickSample::tick(
+            release.release_ns,
+            release.wakeup_latency_ns(),
+        ));
 
         // 3. Watchdog, then apply or brake.
         if peer.is_dead() {

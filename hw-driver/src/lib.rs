@@ -7,13 +7,13 @@ mod command_guard;
 mod driver_loop;
 mod error;
 mod hardware;
-mod report;
 mod options;
+mod report;
 pub mod timing_log;
 
 pub use command_guard::{BrakeCause, CommandGuard, Decision, DriveState};
 pub use driver_loop::{run_driver, run_driver_with, sensor_frame, DriverConfig};
-pub use options::DriverOptions;
 pub use error::{DriverError, HwError};
 pub use hardware::{Actuation, Hardware, SensorReading};
+pub use options::DriverOptions;
 pub use report::DriverReport;

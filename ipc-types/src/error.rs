@@ -13,7 +13,11 @@ pub enum FrameError {
     NonFinite { field: &'static str },
     /// A field is outside its physical range.
     #[error("FrameError::OutOfRange: field `{field}` = {value} is outside ±{limit}")]
-    OutOfRange { field: &'static str, value: f64, limit: f64 },
+    OutOfRange {
+        field: &'static str,
+        value: f64,
+        limit: f64,
+    },
     /// An enumerated field holds an unknown value.
     #[error("FrameError::UnknownValue: field `{field}` = {value} is not a known value")]
     UnknownValue { field: &'static str, value: u32 },
@@ -42,10 +46,16 @@ pub enum IpcError {
     SubscriberCreate { service: String, reason: String },
     /// A sample could not be loaned or sent.
     #[error("IpcError::Send: sending on `{service}` failed: {reason}")]
-    Send { service: &'static str, reason: &'static str },
+    Send {
+        service: &'static str,
+        reason: &'static str,
+    },
     /// A sample could not be received.
     #[error("IpcError::Receive: receiving on `{service}` failed: {reason}")]
-    Receive { service: &'static str, reason: &'static str },
+    Receive {
+        service: &'static str,
+        reason: &'static str,
+    },
     /// A notifier or listener of an event service could not be created.
     #[error("IpcError::EventPort: cannot attach to event service `{service}`: {reason}")]
     EventPort { service: String, reason: String },

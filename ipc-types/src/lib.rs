@@ -15,16 +15,16 @@ mod service;
 mod validate;
 
 pub use error::{FrameError, IpcError};
+pub use event::{EventSignal, EventWait};
 pub use frames::{
     command_flags, sensor_status, CommandFrame, CommandMode, SensorFrame, TelemetryFrame,
 };
-pub use peers::{cleanup_dead_nodes, list_nodes, live_peers, PeerNode};
 pub use header::{FrameHeader, PROTOCOL_VERSION};
+pub use peers::{cleanup_dead_nodes, list_nodes, live_peers, PeerNode};
 pub use service::{
-    create_node, open_service, service_name, validate_arm_name, ArmChannels, Frame,
-    ServiceKind, DEFAULT_ARM,
+    create_node, open_service, service_name, validate_arm_name, ArmChannels, Frame, ServiceKind,
+    DEFAULT_ARM,
 };
-pub use event::{EventSignal, EventWait};
 pub use service::{event_service_name, open_event, EventKind};
 pub use validate::limits;
 

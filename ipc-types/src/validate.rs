@@ -27,7 +27,11 @@ fn check(field: &'static str, values: &[f64], limit: f64) -> Result<(), FrameErr
             return Err(FrameError::NonFinite { field });
         }
         if value.abs() > limit {
-            return Err(FrameError::OutOfRange { field, value, limit });
+            return Err(FrameError::OutOfRange {
+                field,
+                value,
+                limit,
+            });
         }
     }
     Ok(())

@@ -10,7 +10,11 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 #[derive(Parser)]
-#[command(name = "plant-emulator", version, about = "Emulated 2-DOF arm behind the hw-driver contract")]
+#[command(
+    name = "plant-emulator",
+    version,
+    about = "Emulated 2-DOF arm behind the hw-driver contract"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,

@@ -124,7 +124,10 @@ pub fn write_trajectory(path: &Path, states: &[(f64, ArmState)]) -> Result<(), P
     text.push_str("t,q1,q2,dq1,dq2\n");
     for (t, s) in states {
         // f64's Display is the shortest string that parses back to the same value.
-        text.push_str(&format!("{t},{},{},{},{}\n", s.q[0], s.q[1], s.dq[0], s.dq[1]));
+        text.push_str(&format!(
+            "{t},{},{},{},{}\n",
+            s.q[0], s.q[1], s.dq[0], s.dq[1]
+        ));
     }
     std::fs::write(path, text).map_err(out_err)
 }
@@ -143,11 +146,9 @@ mod tests {
 
     #[test]
     fn row_zero_is_the_initial_state_and_printing_round_trips() {
-        let params = ArmParams::from_toml_str(
-            scenarios::builtin_arm("suresh").unwrap(),
-            "suresh.toml",
-        )
-        .unwrap();
+        let params =
+            ArmParams::from_toml_str(scenarios::builtin_arm("suresh").unwrap(), "suresh.toml")
+                .unwrap();
         let rows: Vec<TorqueRow> = (0..11)
             .map(|i| TorqueRow {
                 t: i as f64 * 1e-3,

@@ -120,7 +120,8 @@ impl RigidArm {
         self.state = if self.loads.is_plain() {
             self.arm.integrate(self.state, self.tau, dt, self.substeps)
         } else {
-            self.loads.integrate(&self.arm, self.state, self.tau, dt, self.substeps)
+            self.loads
+                .integrate(&self.arm, self.state, self.tau, dt, self.substeps)
         };
     }
 }

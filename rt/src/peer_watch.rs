@@ -136,7 +136,10 @@ mod tests {
 
     #[test]
     fn sees_a_child_die() {
-        let mut child = std::process::Command::new("sleep").arg("0.2").spawn().unwrap();
+        let mut child = std::process::Command::new("sleep")
+            .arg("0.2")
+            .spawn()
+            .unwrap();
         let w = PeerWatch::start("test").unwrap();
         w.watch(child.id());
         assert!(!w.is_dead());
@@ -147,7 +150,10 @@ mod tests {
         assert!(w.is_dead(), "the watcher did not see the child exit");
         child.wait().unwrap();
         // A new peer takes over: alive again until it dies too.
-        let mut second = std::process::Command::new("sleep").arg("0.2").spawn().unwrap();
+        let mut second = std::process::Command::new("sleep")
+            .arg("0.2")
+            .spawn()
+            .unwrap();
         w.watch(second.id());
         assert!(!w.is_dead());
         let t = std::time::Instant::now();

@@ -110,7 +110,9 @@ pub fn apply_rt_setup(who: &str, req: &RtRequest) -> (RtGuard, RtReport) {
             if known && core_affinity::set_for_current(core_affinity::CoreId { id }) {
                 Some(id)
             } else {
-                note(format!("pinning to CPU {id} refused (no such CPU or not permitted); not pinned"));
+                note(format!(
+                    "pinning to CPU {id} refused (no such CPU or not permitted); not pinned"
+                ));
                 None
             }
         }
@@ -121,7 +123,9 @@ pub fn apply_rt_setup(who: &str, req: &RtRequest) -> (RtGuard, RtReport) {
         && match lock_memory() {
             Ok(()) => true,
             Err(e) => {
-                note(format!("mlockall refused ({e}); pages may fault. Run as root or raise RLIMIT_MEMLOCK"));
+                note(format!(
+                    "mlockall refused ({e}); pages may fault. Run as root or raise RLIMIT_MEMLOCK"
+                ));
                 false
             }
         };
@@ -130,7 +134,9 @@ pub fn apply_rt_setup(who: &str, req: &RtRequest) -> (RtGuard, RtReport) {
         match hold_dma_latency() {
             Ok(f) => Some(f),
             Err(e) => {
-                note(format!("/dev/cpu_dma_latency not held ({e}); idle CPUs may sleep deeply"));
+                note(format!(
+                    "/dev/cpu_dma_latency not held ({e}); idle CPUs may sleep deeply"
+                ));
                 None
             }
         }

@@ -10,13 +10,22 @@ pub const BUILTIN_SCENARIOS: &[(&str, &str)] = &[
     ("microbox-method2", include_str!("../microbox-method2.toml")),
     ("microbox-method3", include_str!("../microbox-method3.toml")),
     ("microbox-steps", include_str!("../microbox-steps.toml")),
-    ("microbox-wob-literal-frictionless", include_str!("../microbox-wob-literal-frictionless.toml")),
+    (
+        "microbox-wob-literal-frictionless",
+        include_str!("../microbox-wob-literal-frictionless.toml"),
+    ),
     ("suresh-pid", include_str!("../suresh-pid.toml")),
-    ("suresh-pid-nominal", include_str!("../suresh-pid-nominal.toml")),
+    (
+        "suresh-pid-nominal",
+        include_str!("../suresh-pid-nominal.toml"),
+    ),
     ("suresh-matsuoka", include_str!("../suresh-matsuoka.toml")),
     ("reedman-pointer", include_str!("../reedman-pointer.toml")),
     ("reedman-tangent", include_str!("../reedman-tangent.toml")),
-    ("reedman-single-worm", include_str!("../reedman-single-worm.toml")),
+    (
+        "reedman-single-worm",
+        include_str!("../reedman-single-worm.toml"),
+    ),
 ];
 
 /// (name, TOML text) of every shipped arm preset (`arm = "builtin:<name>"`).
@@ -36,5 +45,8 @@ pub fn builtin_scenario(name: &str) -> Option<&'static str> {
 
 /// The TOML text of a shipped arm preset.
 pub fn builtin_arm(name: &str) -> Option<&'static str> {
-    BUILTIN_ARMS.iter().find(|(n, _)| *n == name).map(|(_, t)| *t)
+    BUILTIN_ARMS
+        .iter()
+        .find(|(n, _)| *n == name)
+        .map(|(_, t)| *t)
 }

@@ -17,23 +17,25 @@ mod trajectory_config;
 mod validate;
 mod validate_parts;
 
-pub use builtin::{builtin_arm, builtin_scenario, BUILTIN_ARMS, BUILTIN_SCENARIOS, DEFAULT_SCENARIO};
+pub use builtin::{
+    builtin_arm, builtin_scenario, BUILTIN_ARMS, BUILTIN_SCENARIOS, DEFAULT_SCENARIO,
+};
 pub use error::ScenarioError;
-pub use safety_config::{DeadlineConfig, HandleConfig, LimitsConfig};
 pub use law_config::{
     ActuatorConfig, CartesianForm, CtPdConfig, CtPidConfig, DisturbanceConfig, Method2Config,
     Method3Config, WobNominal,
 };
-pub use reedman_config::{
-    validate_dual_worm_plant, validate_guided_circle, validate_guided_circle_reach, validate_operator,
-    validate_reedman, validate_worm_table, DualWormPlantConfig, DualWormSensorConfig, GuidedCircleConfig,
-    OperatorConfig, PushRule, ReedmanConfig, UnwindingGains, WormJointTable, WormMotorConfig,
-};
 pub use plant_parts::{AngleFrame, DriveKind, FrictionConfig, MotorConfig, NoiseConfig};
-pub use trajectory_config::{
-    MatsuokaConfig, SureshCircleConfig, XyStepsConfig, MAX_STEP_TARGETS,
+pub use reedman_config::{
+    validate_dual_worm_plant, validate_guided_circle, validate_guided_circle_reach,
+    validate_operator, validate_reedman, validate_worm_table, DualWormPlantConfig,
+    DualWormSensorConfig, GuidedCircleConfig, OperatorConfig, PushRule, ReedmanConfig,
+    UnwindingGains, WormJointTable, WormMotorConfig,
 };
+pub use safety_config::{DeadlineConfig, HandleConfig, LimitsConfig};
 pub use schema::{
-    ControllerConfig, LawKind, Method1Config, PlantConfig, PlantModel, RtSection, SafetyConfig, Scenario,
-    TimingConfig, TrajectoryConfig, TriggerMode, VelocityEstimatorConfig, MIN_DEFAULT_COMMAND_TIMEOUT_NS,
+    ControllerConfig, LawKind, Method1Config, PlantConfig, PlantModel, RtSection, SafetyConfig,
+    Scenario, TimingConfig, TrajectoryConfig, TriggerMode, VelocityEstimatorConfig,
+    MIN_DEFAULT_COMMAND_TIMEOUT_NS,
 };
+pub use trajectory_config::{MatsuokaConfig, SureshCircleConfig, XyStepsConfig, MAX_STEP_TARGETS};

@@ -255,7 +255,12 @@ fn positive(file: &str, field: &str, v: f64, unit: &str) -> Result<(), ScenarioE
     if v.is_finite() && v > 0.0 {
         Ok(())
     } else {
-        Err(invalid(file, field, v, &format!("must be a finite number > 0 {unit}")))
+        Err(invalid(
+            file,
+            field,
+            v,
+            &format!("must be a finite number > 0 {unit}"),
+        ))
     }
 }
 
@@ -263,7 +268,12 @@ fn non_negative(file: &str, field: &str, v: f64, unit: &str) -> Result<(), Scena
     if v.is_finite() && v >= 0.0 {
         Ok(())
     } else {
-        Err(invalid(file, field, v, &format!("must be a finite number >= 0 {unit}")))
+        Err(invalid(
+            file,
+            field,
+            v,
+            &format!("must be a finite number >= 0 {unit}"),
+        ))
     }
 }
 
@@ -287,7 +297,12 @@ pub fn validate_worm_table(t: &WormJointTable, file: &str, at: &str) -> Result<(
     positive(file, &format!("{at}.epsilon"), t.epsilon, "rad/s")?;
     let g = t.lead_angle;
     if !(g.is_finite() && g > 0.0 && g < 0.5) {
-        return Err(invalid(file, &format!("{at}.lead_angle"), g, "must be in (0, 0.5) rad (a worm's lead angle)"));
+        return Err(invalid(
+            file,
+            &format!("{at}.lead_angle"),
+            g,
+            "must be in (0, 0.5) rad (a worm's lead angle)",
+        ));
     }
     for w in 0..2 {
         let (ms, md) = (t.mu_static[w], t.mu_dynamic[w]);
@@ -305,11 +320,19 @@ pub fn validate_worm_table(t: &WormJointTable, file: &str, at: &str) -> Result<(
                 file,
                 &format!("{at}.mu_dynamic[{w}]"),
                 md,
-                &format!("must exceed tan(lead_angle) = {:.5} so the worm self-locks (000 Sec. 2.1)", g.tan()),
+                &format!(
+                    "must exceed tan(lead_angle) = {:.5} so the worm self-locks (000 Sec. 2.1)",
+                    g.tan()
+                ),
             ));
         }
         if ms.atan() + g >= std::f64::consts::FRAC_PI_2 {
-            return Err(invalid(file, &format!("{at}.mu_static[{w}]"), ms, "atan(mu) + lead_angle must stay below pi/2"));
+            return Err(invalid(
+                file,
+                &format!("{at}.mu_static[{w}]"),
+                ms,
+                "atan(mu) + lead_angle must stay below pi/2",
+            ));
         }
     }
     Ok(())
@@ -319,36 +342,141 @@ pub fn validate_worm_table(t: &WormJointTable, file: &str, at: &str) -> Result<(
 pub fn validate_dual_worm_plant(p: &DualWormPlantConfig, file: &str) -> Result<(), ScenarioError> {
     validate_worm_table(&p.joint, file, "plant.dual_worm.joint")?;
     if !(p.backlash_deg.is_finite() && (0.0..=5.0).contains(&p.backlash_deg)) {
-        return Err(invalid(file, "plant.dual_worm.backlash_deg", p.backlash_deg, "must be in [0, 5] deg"));
+        return Err(invalid(
+            file,
+            "plant.dual_worm.backlash_deg",
+            p.backlash_deg,
+            "must be in [0, 5] deg",
+        ));
     }
-    positive(file, "plant.dual_worm.mesh_stiffness", p.mesh_stiffness, "N m/rad")?;
-    non_negative(file, "plant.dual_worm.mesh_damping", p.mesh_damping, "N m s/rad")?;
-    each_positive(file, "plant.dual_worm.link_stiffness", &p.link_stiffness, "N m/rad")?;
+    positive(
+        file,
+        "plant.dual_worm.mesh_stiffness",
+        p.mesh_stiffness,
+        "N m/rad",
+    )?;
+    non_negative(
+        file,
+        "plant.dual_worm.mesh_damping",
+        p.mesh_damping,
+        "N m s/rad",
+    )?;
+    each_positive(
+        file,
+        "plant.dual_worm.link_stiffness",
+        &p.link_stiffness,
+        "N m/rad",
+    )?;
     for (i, c) in p.link_damping.iter().enumerate() {
-        non_negative(file, &format!("plant.dual_worm.link_damping[{i}]"), *c, "N m s/rad")?;
+        non_negative(
+            file,
+            &format!("plant.dual_worm.link_damping[{i}]"),
+            *c,
+            "N m s/rad",
+        )?;
     }
-    positive(file, "plant.dual_worm.rigid_link_stiffness", p.rigid_link_stiffness, "N m/rad")?;
+    positive(
+        file,
+        "plant.dual_worm.rigid_link_stiffness",
+        p.rigid_link_stiffness,
+        "N m/rad",
+    )?;
     if !(p.substep_hz.is_finite() && (1_000.0..=1_000_000.0).contains(&p.substep_hz)) {
-        return Err(invalid(file, "plant.dual_worm.substep_hz", p.substep_hz, "must be 1000..=1000000 Hz (the contact is stiff: use tens of kHz)"));
+        return Err(invalid(
+            file,
+            "plant.dual_worm.substep_hz",
+            p.substep_hz,
+            "must be 1000..=1000000 Hz (the contact is stiff: use tens of kHz)",
+        ));
     }
     let m = &p.motor;
-    positive(file, "plant.dual_worm.motor.torque_constant", m.torque_constant, "N m/A")?;
-    positive(file, "plant.dual_worm.motor.resistance_ohm", m.resistance_ohm, "Ohm")?;
-    positive(file, "plant.dual_worm.motor.inductance_h", m.inductance_h, "H")?;
-    positive(file, "plant.dual_worm.motor.supply_voltage_v", m.supply_voltage_v, "V")?;
-    positive(file, "plant.dual_worm.motor.current_limit_a", m.current_limit_a, "A")?;
-    non_negative(file, "plant.dual_worm.motor.current_kp", m.current_kp, "V/A")?;
-    non_negative(file, "plant.dual_worm.motor.current_ki", m.current_ki, "V/(A s)")?;
+    positive(
+        file,
+        "plant.dual_worm.motor.torque_constant",
+        m.torque_constant,
+        "N m/A",
+    )?;
+    positive(
+        file,
+        "plant.dual_worm.motor.resistance_ohm",
+        m.resistance_ohm,
+        "Ohm",
+    )?;
+    positive(
+        file,
+        "plant.dual_worm.motor.inductance_h",
+        m.inductance_h,
+        "H",
+    )?;
+    positive(
+        file,
+        "plant.dual_worm.motor.supply_voltage_v",
+        m.supply_voltage_v,
+        "V",
+    )?;
+    positive(
+        file,
+        "plant.dual_worm.motor.current_limit_a",
+        m.current_limit_a,
+        "A",
+    )?;
+    non_negative(
+        file,
+        "plant.dual_worm.motor.current_kp",
+        m.current_kp,
+        "V/A",
+    )?;
+    non_negative(
+        file,
+        "plant.dual_worm.motor.current_ki",
+        m.current_ki,
+        "V/(A s)",
+    )?;
     let s = &p.sensors;
     if !(4..=24).contains(&s.adc_bits) {
-        return Err(invalid(file, "plant.dual_worm.sensors.adc_bits", s.adc_bits, "must be 4..=24 bits"));
+        return Err(invalid(
+            file,
+            "plant.dual_worm.sensors.adc_bits",
+            s.adc_bits,
+            "must be 4..=24 bits",
+        ));
     }
-    positive(file, "plant.dual_worm.sensors.torque_full_scale", s.torque_full_scale, "N m")?;
-    non_negative(file, "plant.dual_worm.sensors.torque_noise", s.torque_noise, "N m")?;
-    positive(file, "plant.dual_worm.sensors.current_full_scale", s.current_full_scale, "A")?;
-    non_negative(file, "plant.dual_worm.sensors.current_noise", s.current_noise, "A")?;
-    positive(file, "plant.dual_worm.sensors.force_full_scale", s.force_full_scale, "N")?;
-    non_negative(file, "plant.dual_worm.sensors.force_noise", s.force_noise, "N")?;
+    positive(
+        file,
+        "plant.dual_worm.sensors.torque_full_scale",
+        s.torque_full_scale,
+        "N m",
+    )?;
+    non_negative(
+        file,
+        "plant.dual_worm.sensors.torque_noise",
+        s.torque_noise,
+        "N m",
+    )?;
+    positive(
+        file,
+        "plant.dual_worm.sensors.current_full_scale",
+        s.current_full_scale,
+        "A",
+    )?;
+    non_negative(
+        file,
+        "plant.dual_worm.sensors.current_noise",
+        s.current_noise,
+        "A",
+    )?;
+    positive(
+        file,
+        "plant.dual_worm.sensors.force_full_scale",
+        s.force_full_scale,
+        "N",
+    )?;
+    non_negative(
+        file,
+        "plant.dual_worm.sensors.force_noise",
+        s.force_noise,
+        "N",
+    )?;
     Ok(())
 }
 
@@ -368,22 +496,38 @@ pub fn validate_operator(o: &OperatorConfig, file: &str) -> Result<(), ScenarioE
         }
     }
     if o.force_profile.is_empty() {
-        return Err(invalid(file, "plant.operator.force_profile", "[]", "needs at least one [t_s, newtons] keyframe"));
+        return Err(invalid(
+            file,
+            "plant.operator.force_profile",
+            "[]",
+            "needs at least one [t_s, newtons] keyframe",
+        ));
     }
     let mut last_t = f64::NEG_INFINITY;
     for (i, k) in o.force_profile.iter().enumerate() {
         let (t, f) = (k[0], k[1]);
         if !(t.is_finite() && t >= 0.0 && t > last_t) {
-            return Err(invalid(file, &format!("plant.operator.force_profile[{i}][0]"), t, "times must be finite, >= 0 and increasing"));
+            return Err(invalid(
+                file,
+                &format!("plant.operator.force_profile[{i}][0]"),
+                t,
+                "times must be finite, >= 0 and increasing",
+            ));
         }
         if !(f.is_finite() && (0.0..=500.0).contains(&f)) {
-            return Err(invalid(file, &format!("plant.operator.force_profile[{i}][1]"), f, "must be 0..=500 N"));
+            return Err(invalid(
+                file,
+                &format!("plant.operator.force_profile[{i}][1]"),
+                f,
+                "must be 0..=500 N",
+            ));
         }
         last_t = t;
     }
     let mut last_end = f64::NEG_INFINITY;
     for (i, r) in o.releases.iter().enumerate() {
-        if !(r[0].is_finite() && r[1].is_finite() && r[0] >= 0.0 && r[1] > r[0] && r[0] > last_end) {
+        if !(r[0].is_finite() && r[1].is_finite() && r[0] >= 0.0 && r[1] > r[0] && r[0] > last_end)
+        {
             return Err(invalid(
                 file,
                 &format!("plant.operator.releases[{i}]"),
@@ -394,10 +538,20 @@ pub fn validate_operator(o: &OperatorConfig, file: &str) -> Result<(), ScenarioE
         last_end = r[1];
     }
     non_negative(file, "plant.operator.release_ramp_s", o.release_ramp_s, "s")?;
-    non_negative(file, "plant.operator.turn_time_constant_s", o.turn_time_constant_s, "s")?;
+    non_negative(
+        file,
+        "plant.operator.turn_time_constant_s",
+        o.turn_time_constant_s,
+        "s",
+    )?;
     if let Some(d) = o.initial_direction {
         if !(d.iter().all(|v| v.is_finite()) && d[0].hypot(d[1]) > 1e-9) {
-            return Err(invalid(file, "plant.operator.initial_direction", format!("{d:?}"), "must be finite and not zero"));
+            return Err(invalid(
+                file,
+                "plant.operator.initial_direction",
+                format!("{d:?}"),
+                "must be finite and not zero",
+            ));
         }
     }
     Ok(())
@@ -406,18 +560,33 @@ pub fn validate_operator(o: &OperatorConfig, file: &str) -> Result<(), ScenarioE
 /// Checks `[trajectory] kind = "guided_circle"`.
 pub fn validate_guided_circle(c: &GuidedCircleConfig, file: &str) -> Result<(), ScenarioError> {
     if !c.center.iter().all(|v| v.is_finite()) {
-        return Err(invalid(file, "trajectory.center", format!("{:?}", c.center), "must be finite (m)"));
+        return Err(invalid(
+            file,
+            "trajectory.center",
+            format!("{:?}", c.center),
+            "must be finite (m)",
+        ));
     }
     positive(file, "trajectory.radius", c.radius, "m")?;
     if !c.start_angle.is_finite() {
-        return Err(invalid(file, "trajectory.start_angle", c.start_angle, "must be finite (rad)"));
+        return Err(invalid(
+            file,
+            "trajectory.start_angle",
+            c.start_angle,
+            "must be finite (rad)",
+        ));
     }
     Ok(())
 }
 
 /// Checks that the whole circle lies inside the arm's reach annulus |l1 - l2| <= r <= l1 + l2
 /// (SEEDS-SPEC §0.3), with a margin away from the singular boundary.
-pub fn validate_guided_circle_reach(c: &GuidedCircleConfig, l1: f64, l2: f64, file: &str) -> Result<(), ScenarioError> {
+pub fn validate_guided_circle_reach(
+    c: &GuidedCircleConfig,
+    l1: f64,
+    l2: f64,
+    file: &str,
+) -> Result<(), ScenarioError> {
     let d = c.center[0].hypot(c.center[1]);
     let (r_min, r_max) = ((l1 - l2).abs(), l1 + l2);
     let margin = 1e-3;
@@ -447,7 +616,7 @@ fn gains(file: &str, at: &str, g: &UnwindingGains) -> Result<(), ScenarioError> 
                 file,
                 &format!("{at}.ki[{j}]"),
                 g.ki[j],
-                &format!("must be below kv * kp = {} for a stable error loop (SEEDS-SPEC §1.2 (e))", g.kv[j] * g.kp[j]),
+                &format!("must be below kv * kp = {} for a stable error loop (Routh-Hurwitz, SEEDS-SPEC §1.2 (e))", g.kv[j] * g.kp[j]),
             ));
         }
     }
@@ -459,30 +628,75 @@ pub fn validate_reedman(c: &ReedmanConfig, file: &str) -> Result<(), ScenarioErr
     let at = "controller.reedman";
     positive(file, &format!("{at}.f_u_min"), c.f_u_min, "N")?;
     if !(c.f_u_max.is_finite() && c.f_u_max > c.f_u_min) {
-        return Err(invalid(file, &format!("{at}.f_u_max"), c.f_u_max, &format!("must be finite and > f_u_min = {}", c.f_u_min)));
+        return Err(invalid(
+            file,
+            &format!("{at}.f_u_max"),
+            c.f_u_max,
+            &format!("must be finite and > f_u_min = {}", c.f_u_min),
+        ));
     }
     positive(file, &format!("{at}.v_d_max"), c.v_d_max, "m/s")?;
     if c.v_d_max > 0.06 {
         return Err(invalid(file, &format!("{at}.v_d_max"), c.v_d_max, "must be <= 0.06 m/s: the 2 r/min joints cap the tip speed near 60 mm/s (SEEDS-SPEC §1.3)"));
     }
     if !(c.f_u_alarm.is_finite() && c.f_u_alarm >= c.f_u_max) {
-        return Err(invalid(file, &format!("{at}.f_u_alarm"), c.f_u_alarm, &format!("must be >= f_u_max = {}", c.f_u_max)));
+        return Err(invalid(
+            file,
+            &format!("{at}.f_u_alarm"),
+            c.f_u_alarm,
+            &format!("must be >= f_u_max = {}", c.f_u_max),
+        ));
     }
-    non_negative(file, &format!("{at}.hold_force_margin"), c.hold_force_margin, "N")?;
-    positive(file, &format!("{at}.gate_close_margin"), c.gate_close_margin, "N m")?;
+    non_negative(
+        file,
+        &format!("{at}.hold_force_margin"),
+        c.hold_force_margin,
+        "N",
+    )?;
+    positive(
+        file,
+        &format!("{at}.gate_close_margin"),
+        c.gate_close_margin,
+        "N m",
+    )?;
     if !(c.gate_open_margin.is_finite() && c.gate_open_margin >= c.gate_close_margin) {
-        return Err(invalid(file, &format!("{at}.gate_open_margin"), c.gate_open_margin, &format!("must be >= gate_close_margin = {}", c.gate_close_margin)));
+        return Err(invalid(
+            file,
+            &format!("{at}.gate_open_margin"),
+            c.gate_open_margin,
+            &format!("must be >= gate_close_margin = {}", c.gate_close_margin),
+        ));
     }
     positive(file, &format!("{at}.path_accel"), c.path_accel, "m/s^2")?;
     if !(c.laps.is_finite() && c.laps > 0.0 && c.laps <= 100.0) {
-        return Err(invalid(file, &format!("{at}.laps"), c.laps, "must be in (0, 100]"));
+        return Err(invalid(
+            file,
+            &format!("{at}.laps"),
+            c.laps,
+            "must be in (0, 100]",
+        ));
     }
     non_negative(file, &format!("{at}.follow_torque"), c.follow_torque, "N m")?;
     non_negative(file, &format!("{at}.follow_ramp_s"), c.follow_ramp_s, "s")?;
-    positive(file, &format!("{at}.torque_constant"), c.torque_constant, "N m/A")?;
-    positive(file, &format!("{at}.max_motor_torque"), c.max_motor_torque, "N m")?;
+    positive(
+        file,
+        &format!("{at}.torque_constant"),
+        c.torque_constant,
+        "N m/A",
+    )?;
+    positive(
+        file,
+        &format!("{at}.max_motor_torque"),
+        c.max_motor_torque,
+        "N m",
+    )?;
     if c.follow_torque > c.max_motor_torque {
-        return Err(invalid(file, &format!("{at}.follow_torque"), c.follow_torque, &format!("must be <= max_motor_torque = {}", c.max_motor_torque)));
+        return Err(invalid(
+            file,
+            &format!("{at}.follow_torque"),
+            c.follow_torque,
+            &format!("must be <= max_motor_torque = {}", c.max_motor_torque),
+        ));
     }
     validate_worm_table(&c.model, file, &format!("{at}.model"))?;
     gains(file, &format!("{at}.alpha"), &c.alpha)?;
@@ -492,10 +706,16 @@ pub fn validate_reedman(c: &ReedmanConfig, file: &str) -> Result<(), ScenarioErr
 
 /// The cross checks of a paper-000 scenario: the guided-motion law, the dual-worm plant and
 /// the guided circle belong together, and each needs its table.
-pub(crate) fn validate_scenario(s: &crate::schema::Scenario, file: &str) -> Result<(), ScenarioError> {
+pub(crate) fn validate_scenario(
+    s: &crate::schema::Scenario,
+    file: &str,
+) -> Result<(), ScenarioError> {
     use crate::schema::{LawKind, PlantModel, TrajectoryConfig};
     let guided_law = s.controller.law == LawKind::ReedmanGuided;
-    let worm_plant = matches!(s.plant.model, PlantModel::DualWormArm | PlantModel::SingleWormArm);
+    let worm_plant = matches!(
+        s.plant.model,
+        PlantModel::DualWormArm | PlantModel::SingleWormArm
+    );
     let circle = match &s.trajectory {
         TrajectoryConfig::GuidedCircle(c) => Some(c),
         _ => None,
@@ -572,15 +792,126 @@ pub(crate) fn validate_scenario(s: &crate::schema::Scenario, file: &str) -> Resu
     }
     // The arm must start on the path (the law starts at the nearest path point).
     let arm = arm_model::Arm::new(&s.arm);
-    let tip = arm.forward(arm_model::Vec2::new(s.plant.initial_q[0], s.plant.initial_q[1]));
-    let off = (tip - arm_model::Vec2::new(circle.center[0], circle.center[1])).norm() - circle.radius;
+    let tip = arm.forward(arm_model::Vec2::new(
+        s.plant.initial_q[0],
+        s.plant.initial_q[1],
+    ));
+    let off =
+        (tip - arm_model::Vec2::new(circle.center[0], circle.center[1])).norm() - circle.radius;
     if off.abs() > 1e-3 {
         return Err(invalid(
             file,
             "plant.initial_q",
             format!("{:?}", s.plant.initial_q),
-            &format!("puts the tip {:.2} mm off the guided circle; start within 1 mm of it", off.abs() * 1e3),
+            &format!(
+                "puts the tip {:.2} mm off the guided circle; start within 1 mm of it",
+                off.abs() * 1e3
+            ),
         ));
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::{Scenario, ScenarioError};
+    use std::path::Path;
+
+    fn with(replace: &str, by: &str) -> Result<Scenario, ScenarioError> {
+        let text = crate::builtin_scenario("reedman-pointer").unwrap();
+        assert!(
+            text.contains(replace),
+            "reedman-pointer.toml has no `{replace}`"
+        );
+        Scenario::from_toml_str(&text.replacen(replace, by, 1), "bad.toml", Path::new("."))
+    }
+
+    fn err(replace: &str, by: &str) -> String {
+        with(replace, by).unwrap_err().to_string()
+    }
+
+    #[test]
+    fn the_shipped_paper_000_scenarios_load_and_round_trip() {
+        for name in ["reedman-pointer", "reedman-tangent", "reedman-single-worm"] {
+            let s = Scenario::builtin(name).unwrap();
+            let back = Scenario::from_toml_str(
+                &s.to_toml_string().unwrap(),
+                "resolved.toml",
+                Path::new("."),
+            )
+            .unwrap();
+            assert_eq!(s, back, "{name}");
+        }
+    }
+
+    #[test]
+    fn a_worm_that_would_not_self_lock_is_refused_by_name() {
+        let e = err(
+            "mu_dynamic = [0.10, 0.14]\nepsilon",
+            "mu_dynamic = [0.05, 0.14]\nepsilon",
+        );
+        assert!(
+            e.contains("bad.toml")
+                && e.contains("controller.reedman.model.mu_dynamic[0]")
+                && e.contains("self-lock"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn the_gate_margins_and_force_band_are_checked() {
+        let e = err("gate_open_margin = 0.4", "gate_open_margin = 0.1");
+        assert!(e.contains("controller.reedman.gate_open_margin"), "{e}");
+        let e = err("f_u_max = 15.0", "f_u_max = 4.0");
+        assert!(
+            e.contains("controller.reedman.f_u_max") && e.contains("f_u_min"),
+            "{e}"
+        );
+        let e = err("ki = [2000.0, 2000.0]", "ki = [90000.0, 2000.0]");
+        assert!(
+            e.contains("controller.reedman.alpha.ki[0]") && e.contains("Routh"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn the_law_plant_and_path_must_belong_together() {
+        let e = err("model = \"dual_worm_arm\"", "model = \"rigid_arm\"");
+        assert!(
+            e.contains("plant.model") && e.contains("dual_worm_arm"),
+            "{e}"
+        );
+        let e = err("single_worm = false", "single_worm = true");
+        assert!(e.contains("controller.reedman.single_worm"), "{e}");
+        let e = err("duration_s = 60.0", "# no duration");
+        assert!(e.contains("timing.duration_s"), "{e}");
+        let e = err(
+            "initial_q = [-0.4474627493818575, 1.4657681874647324]",
+            "initial_q = [-0.40, 1.4657681874647324]",
+        );
+        assert!(
+            e.contains("plant.initial_q") && e.contains("off the guided circle"),
+            "{e}"
+        );
+        let e = err("center = [0.60, 0.15]", "center = [0.85, 0.15]");
+        assert!(
+            e.contains("trajectory.center") && e.contains("reaches"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn the_operator_script_is_checked() {
+        let e = err("push = \"pointer\"", "push = \"fixed\"");
+        assert!(e.contains("plant.operator.fixed_direction"), "{e}");
+        let e = err("releases = [[20.0, 22.0]]", "releases = [[20.0, 19.0]]");
+        assert!(e.contains("plant.operator.releases[0]"), "{e}");
+        let e = err(
+            "force_profile = [[0.0, 0.0], [0.5, 0.0]",
+            "force_profile = [[0.0, 0.0], [0.0, 0.0]",
+        );
+        assert!(e.contains("plant.operator.force_profile[1][0]"), "{e}");
+        let e = err("substep_hz = 50000.0", "substep_hz = 10.0");
+        assert!(e.contains("plant.dual_worm.substep_hz"), "{e}");
+    }
 }

@@ -130,23 +130,55 @@ impl SafetyConfig {
     /// Checks every value.
     pub fn validate(&self, file: &str) -> Result<(), ScenarioError> {
         if !(1..=100_000).contains(&self.sensor_stale_cycles) {
-            return Err(invalid(file, "safety.sensor_stale_cycles", self.sensor_stale_cycles, "must be 1..=100000 cycles"));
+            return Err(invalid(
+                file,
+                "safety.sensor_stale_cycles",
+                self.sensor_stale_cycles,
+                "must be 1..=100000 cycles",
+            ));
         }
         if !(1..=100_000).contains(&self.invalid_frame_limit) {
-            return Err(invalid(file, "safety.invalid_frame_limit", self.invalid_frame_limit, "must be 1..=100000 frames"));
+            return Err(invalid(
+                file,
+                "safety.invalid_frame_limit",
+                self.invalid_frame_limit,
+                "must be 1..=100000 frames",
+            ));
         }
-        if !(self.hold_before_brake_s.is_finite() && (0.0..=5.0).contains(&self.hold_before_brake_s)) {
-            return Err(invalid(file, "safety.hold_before_brake_s", self.hold_before_brake_s, "must be 0..=5 s"));
+        if !(self.hold_before_brake_s.is_finite()
+            && (0.0..=5.0).contains(&self.hold_before_brake_s))
+        {
+            return Err(invalid(
+                file,
+                "safety.hold_before_brake_s",
+                self.hold_before_brake_s,
+                "must be 0..=5 s",
+            ));
         }
         let d = &self.deadline;
         if d.max_consecutive == 0 {
-            return Err(invalid(file, "safety.deadline.max_consecutive", 0, "must be >= 1"));
+            return Err(invalid(
+                file,
+                "safety.deadline.max_consecutive",
+                0,
+                "must be >= 1",
+            ));
         }
         if !(1..=4096).contains(&d.window_cycles) {
-            return Err(invalid(file, "safety.deadline.window_cycles", d.window_cycles, "must be 1..=4096 cycles"));
+            return Err(invalid(
+                file,
+                "safety.deadline.window_cycles",
+                d.window_cycles,
+                "must be 1..=4096 cycles",
+            ));
         }
         if d.max_in_window >= d.window_cycles {
-            return Err(invalid(file, "safety.deadline.max_in_window", d.max_in_window, "must be below window_cycles"));
+            return Err(invalid(
+                file,
+                "safety.deadline.max_in_window",
+                d.max_in_window,
+                "must be below window_cycles",
+            ));
         }
         let l = &self.limits;
         for (field, v, positive) in [
@@ -156,25 +188,54 @@ impl SafetyConfig {
             ("safety.limits.tau_max", l.tau_max, true),
         ] {
             if !pair_ok(v, positive) {
-                return Err(invalid(file, field, format!("{v:?}"), if positive { "must be two finite numbers > 0" } else { "must be two finite numbers" }));
+                return Err(invalid(
+                    file,
+                    field,
+                    format!("{v:?}"),
+                    if positive {
+                        "must be two finite numbers > 0"
+                    } else {
+                        "must be two finite numbers"
+                    },
+                ));
             }
         }
         if let (Some(lo), Some(hi)) = (l.q_min, l.q_max) {
             if lo[0] >= hi[0] || lo[1] >= hi[1] {
-                return Err(invalid(file, "safety.limits.q_min/q_max", format!("{lo:?} / {hi:?}"), "q_min must be below q_max for each joint"));
+                return Err(invalid(
+                    file,
+                    "safety.limits.q_min/q_max",
+                    format!("{lo:?} / {hi:?}"),
+                    "q_min must be below q_max for each joint",
+                ));
             }
         }
         if let Some(e) = l.tracking_error_max_m {
             if !(e.is_finite() && e > 0.0) {
-                return Err(invalid(file, "safety.limits.tracking_error_max_m", e, "must be a finite number > 0 m"));
+                return Err(invalid(
+                    file,
+                    "safety.limits.tracking_error_max_m",
+                    e,
+                    "must be a finite number > 0 m",
+                ));
             }
         }
         if let Some(h) = &self.handle {
             if !(h.f_u_min.is_finite() && h.f_u_min >= 0.0) {
-                return Err(invalid(file, "safety.handle.f_u_min", h.f_u_min, "must be a finite number >= 0 N"));
+                return Err(invalid(
+                    file,
+                    "safety.handle.f_u_min",
+                    h.f_u_min,
+                    "must be a finite number >= 0 N",
+                ));
             }
             if !(h.f_u_alarm.is_finite() && h.f_u_alarm > h.f_u_min) {
-                return Err(invalid(file, "safety.handle.f_u_alarm", h.f_u_alarm, "must be a finite number above f_u_min (N)"));
+                return Err(invalid(
+                    file,
+                    "safety.handle.f_u_alarm",
+                    h.f_u_alarm,
+                    "must be a finite number above f_u_min (N)",
+                ));
             }
         }
         Ok(())

@@ -5,7 +5,9 @@ use crate::law_config::{
     ActuatorConfig, CtPdConfig, CtPidConfig, DisturbanceConfig, Method2Config, Method3Config,
 };
 use crate::plant_parts::{AngleFrame, FrictionConfig, MotorConfig, NoiseConfig};
-use crate::reedman_config::{DualWormPlantConfig, GuidedCircleConfig, OperatorConfig, ReedmanConfig};
+use crate::reedman_config::{
+    DualWormPlantConfig, GuidedCircleConfig, OperatorConfig, ReedmanConfig,
+};
 use crate::trajectory_config::{MatsuokaConfig, SureshCircleConfig, XyStepsConfig};
 use arm_model::{ArmParams, Elbow};
 use armloop_rt::RtRequest;
@@ -373,4 +375,3 @@ impl PlantConfig {
 fn default_substeps() -> u32 {
     10
 }
-

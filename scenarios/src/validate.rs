@@ -15,7 +15,12 @@ fn one_line(text: &str) -> String {
     text.split_whitespace().collect::<Vec<_>>().join(" ")
 }
 
-pub(crate) fn invalid(file: &str, field: &str, value: impl ToString, allowed: &str) -> ScenarioError {
+pub(crate) fn invalid(
+    file: &str,
+    field: &str,
+    value: impl ToString,
+    allowed: &str,
+) -> ScenarioError {
     ScenarioError::Invalid {
         file: file.to_string(),
         field: field.to_string(),
@@ -97,22 +102,18 @@ impl Scenario {
         if self.name.trim().is_empty() {
             return Err(invalid(file, "name", "\"\"", "must not be empty"));
         }
-        ipc_name_ok(&self.arm_name)
-            .then_some(())
-            .ok_or_else(|| {
-                invalid(
-                    file,
-                    "arm_name",
-                    &self.arm_name,
-                    "use 1-32 characters of a-z, 0-9, '_' or '-'",
-                )
-            })?;
-        self.arm
-            .validate(file)
-            .map_err(|e| ScenarioError::Arm {
-                file: file.to_string(),
-                reason: e.to_string(),
-            })?;
+        ipc_name_ok(&self.arm_name).then_some(()).ok_or_else(|| {
+            invalid(
+                file,
+                "arm_name",
+                &self.arm_name,
+                "use 1-32 characters of a-z, 0-9, '_' or '-'",
+            )
+        })?;
+        self.arm.validate(file).map_err(|e| ScenarioError::Arm {
+            file: file.to_string(),
+            reason: e.to_string(),
+        })?;
         validate_timing(&self.timing, file)?;
         validate_controller(&self.controller, file)?;
         validate_trajectory(&self.trajectory, file)?;
@@ -120,10 +121,18 @@ impl Scenario {
         crate::validate_parts::validate_plant_parts(self, file)?;
         crate::reedman_config::validate_scenario(self, file)?;
         self.safety.validate(file)?;
-        for (who, rt) in [("rt.controller", &self.rt.controller), ("rt.plant", &self.rt.plant)] {
+        for (who, rt) in [
+            ("rt.controller", &self.rt.controller),
+            ("rt.plant", &self.rt.plant),
+        ] {
             if let Some(p) = rt.fifo_priority {
                 if !(1..=99).contains(&p) {
-                    return Err(invalid(file, &format!("{who}.fifo_priority"), p, "must be 1..=99"));
+                    return Err(invalid(
+                        file,
+                        &format!("{who}.fifo_priority"),
+                        p,
+                        "must be 1..=99",
+                    ));
                 }
             }
         }
@@ -134,8 +143,7 @@ impl Scenario {
 fn ipc_name_ok(s: &str) -> bool {
     !s.is_empty()
         && s.len() <= 32
-        && s
-            .bytes()
+        && s.bytes()
             .all(|b| b.is_ascii_lowercase() || b.is_ascii_digit() || b == b'_' || b == b'-')
 }
 
@@ -195,7 +203,12 @@ fn validate_timing(t: &TimingConfig, file: &str) -> Result<(), ScenarioError> {
     }
     if let Some(d) = t.duration_s {
         if !(d.is_finite() && d > 0.0 && d <= 86_400.0) {
-            return Err(invalid(file, "timing.duration_s", d, "must be > 0 and at most 86400 s"));
+            return Err(invalid(
+                file,
+                "timing.duration_s",
+                d,
+                "must be > 0 and at most 86400 s",
+            ));
         }
     }
     if let Some(b) = t.deadline_budget_us {
@@ -209,10 +222,20 @@ fn validate_timing(t: &TimingConfig, file: &str) -> Result<(), ScenarioError> {
         }
     }
     if !(t.start_timeout_s.is_finite() && t.start_timeout_s > 0.0 && t.start_timeout_s <= 600.0) {
-        return Err(invalid(file, "timing.start_timeout_s", t.start_timeout_s, "must be > 0 and at most 600 s"));
+        return Err(invalid(
+            file,
+            "timing.start_timeout_s",
+            t.start_timeout_s,
+            "must be > 0 and at most 600 s",
+        ));
     }
     if !(t.controller_phase.is_finite() && (0.0..1.0).contains(&t.controller_phase)) {
-        return Err(invalid(file, "timing.controller_phase", t.controller_phase, "must be in [0, 1)"));
+        return Err(invalid(
+            file,
+            "timing.controller_phase",
+            t.controller_phase,
+            "must be in [0, 1)",
+        ));
     }
     Ok(())
 }
@@ -221,17 +244,37 @@ fn validate_controller(c: &ControllerConfig, file: &str) -> Result<(), ScenarioE
     match c.law {
         LawKind::Method1 => {
             let m = c.method1.as_ref().ok_or_else(|| {
-                invalid(file, "controller.method1", "missing", "law = \"method1\" needs a [controller.method1] table with kp and kd")
+                invalid(
+                    file,
+                    "controller.method1",
+                    "missing",
+                    "law = \"method1\" needs a [controller.method1] table with kp and kd",
+                )
             })?;
-            finite_positive(file, "controller.method1.kp", m.kp, "must be a finite number > 0 (1/s^2)")?;
-            finite_positive(file, "controller.method1.kd", m.kd, "must be a finite number > 0 (1/s)")?;
+            finite_positive(
+                file,
+                "controller.method1.kp",
+                m.kp,
+                "must be a finite number > 0 (1/s^2)",
+            )?;
+            finite_positive(
+                file,
+                "controller.method1.kd",
+                m.kd,
+                "must be a finite number > 0 (1/s)",
+            )?;
             crate::validate_parts::method1_extras(m, file)?;
         }
         _ => crate::validate_parts::validate_law(c, file)?,
     }
     crate::validate_parts::validate_estimator_and_actuator(c, file)?;
     if let VelocityEstimatorConfig::FilteredDifference { cutoff_hz } = c.velocity {
-        finite_positive(file, "controller.velocity.cutoff_hz", cutoff_hz, "must be a finite number > 0 Hz")?;
+        finite_positive(
+            file,
+            "controller.velocity.cutoff_hz",
+            cutoff_hz,
+            "must be a finite number > 0 Hz",
+        )?;
     }
     Ok(())
 }
@@ -244,10 +287,20 @@ fn validate_trajectory(t: &TrajectoryConfig, file: &str) -> Result<(), ScenarioE
             hold_s,
         } => {
             if !center.iter().all(|v| v.is_finite()) {
-                return Err(invalid(file, "trajectory.center", format!("{center:?}"), "must be finite (m)"));
+                return Err(invalid(
+                    file,
+                    "trajectory.center",
+                    format!("{center:?}"),
+                    "must be finite (m)",
+                ));
             }
             for (i, a) in semi_axes.iter().enumerate() {
-                finite_positive(file, &format!("trajectory.semi_axes[{i}]"), *a, "must be a finite number > 0 m")?;
+                finite_positive(
+                    file,
+                    &format!("trajectory.semi_axes[{i}]"),
+                    *a,
+                    "must be a finite number > 0 m",
+                )?;
             }
             if !(hold_s.is_finite() && *hold_s >= 0.0) {
                 return Err(invalid(file, "trajectory.hold_s", hold_s, "must be >= 0 s"));
@@ -259,18 +312,43 @@ fn validate_trajectory(t: &TrajectoryConfig, file: &str) -> Result<(), ScenarioE
 }
 
 fn validate_plant(p: &PlantConfig, file: &str) -> Result<(), ScenarioError> {
-    if !p.initial_q.iter().chain(p.initial_dq.iter()).all(|v| v.is_finite()) {
-        return Err(invalid(file, "plant.initial_q/initial_dq", format!("{:?} {:?}", p.initial_q, p.initial_dq), "must be finite"));
+    if !p
+        .initial_q
+        .iter()
+        .chain(p.initial_dq.iter())
+        .all(|v| v.is_finite())
+    {
+        return Err(invalid(
+            file,
+            "plant.initial_q/initial_dq",
+            format!("{:?} {:?}", p.initial_q, p.initial_dq),
+            "must be finite",
+        ));
     }
     if !(1..=1000).contains(&p.substeps) {
-        return Err(invalid(file, "plant.substeps", p.substeps, "must be 1..=1000"));
+        return Err(invalid(
+            file,
+            "plant.substeps",
+            p.substeps,
+            "must be 1..=1000",
+        ));
     }
     if p.encoder_counts_per_rev < 4 {
-        return Err(invalid(file, "plant.encoder_counts_per_rev", p.encoder_counts_per_rev, "must be >= 4 counts per revolution"));
+        return Err(invalid(
+            file,
+            "plant.encoder_counts_per_rev",
+            p.encoder_counts_per_rev,
+            "must be >= 4 counts per revolution",
+        ));
     }
     if let Some(n) = p.command_timeout_periods {
         if !(1..=1000).contains(&n) {
-            return Err(invalid(file, "plant.command_timeout_periods", n, "must be 1..=1000 periods"));
+            return Err(invalid(
+                file,
+                "plant.command_timeout_periods",
+                n,
+                "must be 1..=1000 periods",
+            ));
         }
     }
     Ok(())
@@ -296,13 +374,20 @@ mod tests {
 
     #[test]
     fn a_zero_period_names_the_file_and_field() {
-        let e = with("period_us = 1000", "period_us = 0").unwrap_err().to_string();
-        assert!(e.contains("bad.toml") && e.contains("timing.period_us"), "{e}");
+        let e = with("period_us = 1000", "period_us = 0")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("bad.toml") && e.contains("timing.period_us"),
+            "{e}"
+        );
     }
 
     #[test]
     fn an_unknown_key_is_refused() {
-        let e = with("[timing]", "[timing]\nperiod_ms = 1").unwrap_err().to_string();
+        let e = with("[timing]", "[timing]\nperiod_ms = 1")
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("bad.toml") && e.contains("period_ms"), "{e}");
     }
 
@@ -319,7 +404,10 @@ mod tests {
         let e = with("arm = \"builtin:microbox\"", "arm = \"no/such/arm.toml\"")
             .unwrap_err()
             .to_string();
-        assert!(e.contains("bad.toml") && e.contains("no/such/arm.toml"), "{e}");
+        assert!(
+            e.contains("bad.toml") && e.contains("no/such/arm.toml"),
+            "{e}"
+        );
     }
 
     #[test]
@@ -331,7 +419,10 @@ mod tests {
     #[test]
     fn an_inline_arm_with_a_negative_mass_names_the_link() {
         let s = Scenario::builtin("default").unwrap();
-        let text = s.to_toml_string().unwrap().replacen("mass = 0.1", "mass = -0.1", 1);
+        let text = s
+            .to_toml_string()
+            .unwrap()
+            .replacen("mass = 0.1", "mass = -0.1", 1);
         let e = Scenario::from_toml_str(&text, "inline.toml", Path::new("."))
             .unwrap_err()
             .to_string();

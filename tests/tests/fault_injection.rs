@@ -16,7 +16,13 @@ fn start_run(name: &str, arm: &str, seconds: &str) -> (Child, std::path::PathBuf
     let scenario = default_scenario_with_arm(&dir, arm);
     let run_dir = dir.join("run");
     let child = Command::new(bin("armloop"))
-        .args(["run", "--scenario", scenario.to_str().unwrap(), "--duration", seconds])
+        .args([
+            "run",
+            "--scenario",
+            scenario.to_str().unwrap(),
+            "--duration",
+            seconds,
+        ])
         .args(["--out", run_dir.to_str().unwrap()])
         .env("ARMLOOP_BIN_DIR", binaries())
         .stdout(Stdio::piped())
@@ -46,16 +52,33 @@ fn plant_killed_controller_records_sensor_stale_within_5_ms_and_run_fails() {
     let killed_ns = monotonic_ns();
     kill(plant, SIGKILL);
     let (code, text) = finish(child);
-    assert_ne!(code, Some(0), "armloop must fail when the plant dies:\n{text}");
-    assert!(text.contains("plant") || text.contains("controller"), "{text}");
+    assert_ne!(
+        code,
+        Some(0),
+        "armloop must fail when the plant dies:\n{text}"
+    );
+    assert!(
+        text.contains("plant") || text.contains("controller"),
+        "{text}"
+    );
 
     let c = read_json(&run_dir.join("controller-report.json"));
     let ev = events(&c, "safety.events");
-    let stale = ev.iter().find(|e| e.1 == "sensor_stale").unwrap_or_else(|| panic!("no sensor_stale: {ev:?}"));
+    let stale = ev
+        .iter()
+        .find(|e| e.1 == "sensor_stale")
+        .unwrap_or_else(|| panic!("no sensor_stale: {ev:?}"));
     let after_ms = (stale.0 as f64 - killed_ns as f64) / 1e6;
-    assert!((0.0..5.0).contains(&after_ms), "sensor_stale {after_ms:.3} ms after the kill");
+    assert!(
+        (0.0..5.0).contains(&after_ms),
+        "sensor_stale {after_ms:.3} ms after the kill"
+    );
     assert_eq!(c["end_reason"], "fault");
-    assert_eq!(telemetry_rows(&run_dir), num(&c, "cycles") as u64, "telemetry lost samples");
+    assert_eq!(
+        telemetry_rows(&run_dir),
+        num(&c, "cycles") as u64,
+        "telemetry lost samples"
+    );
     // From the fault on, every command was a brake with zero torque.
     let csv = std::fs::read_to_string(run_dir.join("telemetry.csv")).unwrap();
     let mut braking = false;
@@ -88,17 +111,31 @@ fn controller_killed_plant_brakes_within_timeout_and_next_run_starts_cleanly() {
     let killed_ns = monotonic_ns();
     kill(ctl, SIGKILL);
     let (code, text) = finish(child);
-    assert_ne!(code, Some(0), "armloop must fail when the controller dies:\n{text}");
+    assert_ne!(
+        code,
+        Some(0),
+        "armloop must fail when the controller dies:\n{text}"
+    );
 
     let p = read_json(&run_dir.join("plant-report.json"));
     let ev = events(&p, "driver.events");
-    let stale = ev.iter().find(|e| e.1 == "command_stale").unwrap_or_else(|| panic!("no command_stale: {ev:?}"));
+    let stale = ev
+        .iter()
+        .find(|e| e.1 == "command_stale")
+        .unwrap_or_else(|| panic!("no command_stale: {ev:?}"));
     let after_ms = (stale.0 as f64 - killed_ns as f64) / 1e6;
     let timeout_ms = 10.0; // the default command timeout at 1 kHz
-    assert!(after_ms >= 0.0 && after_ms <= timeout_ms + 1.0, "command_stale {after_ms:.3} ms after the kill");
+    assert!(
+        after_ms >= 0.0 && after_ms <= timeout_ms + 1.0,
+        "command_stale {after_ms:.3} ms after the kill"
+    );
     assert!(num(&p, "driver.braked_ticks") > 0.0);
     assert!(num(&p, "plant.final_dq.0").abs() == 0.0 && num(&p, "plant.final_dq.1").abs() == 0.0);
-    assert_eq!(num(&p, "plant.moved_while_braked_rad"), 0.0, "the arm moved while braked");
+    assert_eq!(
+        num(&p, "plant.moved_while_braked_rad"),
+        0.0,
+        "the arm moved while braked"
+    );
 
     // The killed controller left a dead iceoryx2 node; the next run cleans it and starts.
     let (child, run_dir) = start_run("after_kill", "fi-kill-ctl", "1");
@@ -119,26 +156,40 @@ fn controller_frozen_plant_brakes_and_motion_does_not_resume_after_sigcont() {
     std::thread::sleep(Duration::from_millis(300));
     kill(ctl, SIGCONT);
     let (code, text) = finish(child);
-    assert_ne!(code, Some(0), "a frozen controller must end the run as a failure:\n{text}");
+    assert_ne!(
+        code,
+        Some(0),
+        "a frozen controller must end the run as a failure:\n{text}"
+    );
 
     let p = read_json(&run_dir.join("plant-report.json"));
     let pev = events(&p, "driver.events");
-    let stale = pev.iter().find(|e| e.1 == "command_stale").unwrap_or_else(|| panic!("no command_stale: {pev:?}"));
+    let stale = pev
+        .iter()
+        .find(|e| e.1 == "command_stale")
+        .unwrap_or_else(|| panic!("no command_stale: {pev:?}"));
     let after_ms = (stale.0 as f64 - stopped_ns as f64) / 1e6;
     // The timeout runs from the last command (at most one period before SIGSTOP) and is
     // checked on the plant's ticks, which may themselves wake late.
     // + 2 periods: the last command may have arrived a period before the stop, and the stale
     // tick is the first one past the timeout.
     let bound_ms = 10.0 + 2.0 + num(&p, "driver.tick_latency_us.max") / 1e3;
-    assert!(after_ms >= 0.0 && after_ms <= bound_ms, "command_stale {after_ms:.3} ms after SIGSTOP (bound {bound_ms:.3} ms)");
-    assert!(!pev.iter().any(|e| e.1 == "rearmed"), "the plant re-armed by itself: {pev:?}");
+    assert!(
+        after_ms >= 0.0 && after_ms <= bound_ms,
+        "command_stale {after_ms:.3} ms after SIGSTOP (bound {bound_ms:.3} ms)"
+    );
+    assert!(
+        !pev.iter().any(|e| e.1 == "rearmed"),
+        "the plant re-armed by itself: {pev:?}"
+    );
     assert_eq!(num(&p, "plant.moved_while_braked_rad"), 0.0);
 
     let c = read_json(&run_dir.join("controller-report.json"));
     assert_eq!(c["end_reason"], "fault");
     let cev = events(&c, "safety.events");
     assert!(
-        cev.iter().any(|e| e.1 == "plant_braked" || e.1 == "sequence_gap" || e.1 == "sensor_stale"),
+        cev.iter()
+            .any(|e| e.1 == "plant_braked" || e.1 == "sequence_gap" || e.1 == "sensor_stale"),
         "the controller did not latch a fault after SIGCONT: {cev:?}"
     );
 }
@@ -161,15 +212,28 @@ fn a_second_controller_is_refused_naming_the_running_one() {
         "the refusal does not name the running controller: {stderr}"
     );
     // And a second launcher for the same arm is refused before it starts anything.
-    let again = armloop(&["run", "--scenario", scenario.to_str().unwrap(), "--out", run_dir.join("x").to_str().unwrap()]);
+    let again = armloop(&[
+        "run",
+        "--scenario",
+        scenario.to_str().unwrap(),
+        "--out",
+        run_dir.join("x").to_str().unwrap(),
+    ]);
     let again_err = String::from_utf8_lossy(&again.stderr);
     assert_eq!(again.status.code(), Some(2), "{again_err}");
-    assert!(again_err.contains("fi-second") && again_err.contains("pid"), "{again_err}");
+    assert!(
+        again_err.contains("fi-second") && again_err.contains("pid"),
+        "{again_err}"
+    );
     // The running pair was not disturbed.
     let (code, text) = finish(child);
     assert_eq!(code, Some(0), "{text}");
     let s = read_json(&run_dir.join("summary.json"));
-    assert!(s["safety"]["events"].as_array().unwrap().is_empty(), "{}", s["safety"]["events"]);
+    assert!(
+        s["safety"]["events"].as_array().unwrap().is_empty(),
+        "{}",
+        s["safety"]["events"]
+    );
     assert_eq!(num(&s, "ipc.frames_lost"), 0.0);
 }
 
@@ -190,7 +254,11 @@ fn shm_modes() -> Vec<(String, u32)> {
 #[test]
 fn another_local_user_cannot_publish_commands() {
     let _s = serial();
-    assert_eq!(unsafe { libc::geteuid() }, 0, "this test runs the intruder as `nobody` and must start as root");
+    assert_eq!(
+        unsafe { libc::geteuid() },
+        0,
+        "this test runs the intruder as `nobody` and must start as root"
+    );
     let (child, run_dir) = start_run("other_user", "fi-user", "4");
     wait_for_child(child.id(), "controller", Duration::from_secs(60));
     std::thread::sleep(Duration::from_millis(800));
@@ -199,7 +267,11 @@ fn another_local_user_cannot_publish_commands() {
     let modes = shm_modes();
     assert!(!modes.is_empty(), "no shared-memory segments found");
     for (name, mode) in &modes {
-        assert_eq!(mode & 0o022, 0, "{name} is writable by group or others: {mode:o}");
+        assert_eq!(
+            mode & 0o022,
+            0,
+            "{name} is writable by group or others: {mode:o}"
+        );
     }
 
     // An unprivileged user trying to be the controller of the running arm is refused.
@@ -212,13 +284,21 @@ fn another_local_user_cannot_publish_commands() {
         .output()
         .unwrap();
     let stderr = String::from_utf8_lossy(&out.stderr);
-    assert_ne!(out.status.code(), Some(0), "nobody could run a controller on root's arm: {stderr}");
+    assert_ne!(
+        out.status.code(),
+        Some(0),
+        "nobody could run a controller on root's arm: {stderr}"
+    );
     assert!(stderr.contains("controller: error"), "{stderr}");
 
     let (code, text) = finish(child);
     assert_eq!(code, Some(0), "{text}");
     let s = read_json(&run_dir.join("summary.json"));
-    assert!(s["safety"]["events"].as_array().unwrap().is_empty(), "{}", s["safety"]["events"]);
+    assert!(
+        s["safety"]["events"].as_array().unwrap().is_empty(),
+        "{}",
+        s["safety"]["events"]
+    );
     assert_eq!(num(&s, "ipc.frames_lost"), 0.0);
     let _ = std::fs::remove_file(&scenario);
 }
@@ -241,23 +321,43 @@ fn sigterm_and_sigint_end_both_daemons_with_reports_and_no_lost_sample() {
         std::thread::sleep(Duration::from_millis(1200));
         kill(if to_launcher { child.id() } else { ctl }, sig);
         let (code, text) = finish(child);
-        assert_ne!(code, Some(0), "{label}: an interrupted run is not a success:\n{text}");
+        assert_ne!(
+            code,
+            Some(0),
+            "{label}: an interrupted run is not a success:\n{text}"
+        );
         let c = read_json(&run_dir.join("controller-report.json"));
         let p = read_json(&run_dir.join("plant-report.json"));
         assert_eq!(c["end_reason"], "terminated", "{label}");
         assert_eq!(p["driver"]["end_reason"], "terminated", "{label}");
         let cycles = num(&c, "cycles") as u64;
-        assert!(cycles > 500, "{label}: only {cycles} cycles before the signal");
-        assert_eq!(telemetry_rows(&run_dir), cycles, "{label}: telemetry lost samples");
+        assert!(
+            cycles > 500,
+            "{label}: only {cycles} cycles before the signal"
+        );
+        assert_eq!(
+            telemetry_rows(&run_dir),
+            cycles,
+            "{label}: telemetry lost samples"
+        );
         assert_eq!(num(&c, "ipc.telemetry_dropped"), 0.0, "{label}");
-        assert!(run_dir.join("summary.json").is_file(), "{label}: no summary");
+        assert!(
+            run_dir.join("summary.json").is_file(),
+            "{label}: no summary"
+        );
     }
 }
 
 /// Starts plant-emulator and controller directly (extra args for fault injection) on a
 /// scenario written from the default with `edit` applied; waits for both; returns
 /// (controller exit code, run folder).
-fn run_pair(name: &str, arm: &str, edit: &dyn Fn(String) -> String, plant_extra: &[&str], ctl_extra: &[&str]) -> (Option<i32>, std::path::PathBuf) {
+fn run_pair(
+    name: &str,
+    arm: &str,
+    edit: &dyn Fn(String) -> String,
+    plant_extra: &[&str],
+    ctl_extra: &[&str],
+) -> (Option<i32>, std::path::PathBuf) {
     let dir = scratch(name);
     let scenario = default_scenario_with_arm(&dir, arm);
     let text = edit(std::fs::read_to_string(&scenario).unwrap());
@@ -290,33 +390,70 @@ fn with_duration(seconds: &str) -> impl Fn(String) -> String + '_ {
 #[test]
 fn invalid_sensor_frames_are_rejected_counted_and_latch_a_safe_stop() {
     let _s = serial();
-    let (code, run_dir) = run_pair("nan_sensor", "fi-nan-sensor", &with_duration("10"), &["--inject-nan-sensor-after", "1500"], &[]);
+    let (code, run_dir) = run_pair(
+        "nan_sensor",
+        "fi-nan-sensor",
+        &with_duration("10"),
+        &["--inject-nan-sensor-after", "1500"],
+        &[],
+    );
     assert_eq!(code, Some(3), "the controller must end on the fault");
     let c = read_json(&run_dir.join("controller-report.json"));
     let ev = events(&c, "safety.events");
-    assert_eq!(ev.first().map(|e| e.1.as_str()), Some("invalid_frame"), "{ev:?}");
-    assert_eq!(num(&c, "ipc.invalid_frames"), 3.0, "rejected and counted until the limit (3)");
+    assert_eq!(
+        ev.first().map(|e| e.1.as_str()),
+        Some("invalid_frame"),
+        "{ev:?}"
+    );
+    assert_eq!(
+        num(&c, "ipc.invalid_frames"),
+        3.0,
+        "rejected and counted until the limit (3)"
+    );
     let p = read_json(&run_dir.join("plant-report.json"));
     assert_eq!(num(&p, "plant.moved_while_braked_rad"), 0.0);
-    assert!(num(&p, "driver.braked_ticks") > 0.0, "the plant did not brake");
+    assert!(
+        num(&p, "driver.braked_ticks") > 0.0,
+        "the plant did not brake"
+    );
     // The commands after the fault were brakes.
     let csv = std::fs::read_to_string(run_dir.join("telemetry.csv")).unwrap();
     let last: Vec<&str> = csv.lines().last().unwrap().split(',').collect();
-    assert_eq!(last[20].parse::<u32>().unwrap() & 1, 0, "still enabled after the fault");
+    assert_eq!(
+        last[20].parse::<u32>().unwrap() & 1,
+        0,
+        "still enabled after the fault"
+    );
 }
 
 #[test]
 fn invalid_commands_are_rejected_counted_and_brake_the_plant() {
     let _s = serial();
-    let (code, run_dir) = run_pair("nan_command", "fi-nan-cmd", &with_duration("10"), &[], &["--inject-nan-command-after", "1500"]);
-    assert_eq!(code, Some(3), "the controller must see the plant's brake and fault");
+    let (code, run_dir) = run_pair(
+        "nan_command",
+        "fi-nan-cmd",
+        &with_duration("10"),
+        &[],
+        &["--inject-nan-command-after", "1500"],
+    );
+    assert_eq!(
+        code,
+        Some(3),
+        "the controller must see the plant's brake and fault"
+    );
     let p = read_json(&run_dir.join("plant-report.json"));
     let pev = events(&p, "driver.events");
-    assert!(pev.iter().any(|e| e.1 == "invalid_command" && e.2.contains("braking")), "{pev:?}");
+    assert!(
+        pev.iter()
+            .any(|e| e.1 == "invalid_command" && e.2.contains("braking")),
+        "{pev:?}"
+    );
     assert!(num(&p, "driver.invalid_commands") >= 3.0);
     assert_eq!(num(&p, "plant.moved_while_braked_rad"), 0.0);
     let c = read_json(&run_dir.join("controller-report.json"));
-    assert!(events(&c, "safety.events").iter().any(|e| e.1 == "plant_braked"));
+    assert!(events(&c, "safety.events")
+        .iter()
+        .any(|e| e.1 == "plant_braked"));
 }
 
 #[test]
@@ -335,11 +472,18 @@ fn a_torque_limit_and_a_deadline_budget_latch_their_faults() {
         assert_eq!(code, Some(3), "{label}");
         let c = read_json(&run_dir.join("controller-report.json"));
         let ev = events(&c, "safety.events");
-        assert_eq!(ev.first().map(|e| e.1.as_str()), Some(kind), "{label}: {ev:?}");
+        assert_eq!(
+            ev.first().map(|e| e.1.as_str()),
+            Some(kind),
+            "{label}: {ev:?}"
+        );
         assert_eq!(c["safety"]["fault"], kind, "{label}");
         let p = read_json(&run_dir.join("plant-report.json"));
         assert_eq!(num(&p, "plant.moved_while_braked_rad"), 0.0, "{label}");
-        assert!(num(&p, "driver.braked_ticks") > 0.0, "{label}: the plant did not brake");
+        assert!(
+            num(&p, "driver.braked_ticks") > 0.0,
+            "{label}: the plant did not brake"
+        );
     }
 }
 
@@ -355,13 +499,26 @@ fn operator_stop_holds_then_brakes_and_is_reported() {
     assert_ne!(code, Some(0), "{text}");
     let c = read_json(&run_dir.join("controller-report.json"));
     let ev = events(&c, "safety.events");
-    let op = ev.iter().find(|e| e.1 == "operator_stop").unwrap_or_else(|| panic!("{ev:?}"));
-    assert!(((op.0 as f64 - stop_ns as f64) / 1e6) < 5.0, "operator_stop late");
+    let op = ev
+        .iter()
+        .find(|e| e.1 == "operator_stop")
+        .unwrap_or_else(|| panic!("{ev:?}"));
+    assert!(
+        ((op.0 as f64 - stop_ns as f64) / 1e6) < 5.0,
+        "operator_stop late"
+    );
     // The controlled stop: about 0.1 s of hold (ENABLE), then BRAKE until the end.
     let csv = std::fs::read_to_string(run_dir.join("telemetry.csv")).unwrap();
-    let flags: Vec<u32> = csv.lines().skip(1).map(|l| l.split(',').nth(20).unwrap().parse().unwrap()).collect();
+    let flags: Vec<u32> = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').nth(20).unwrap().parse().unwrap())
+        .collect();
     let first_brake = flags.iter().position(|f| f & 4 != 0).expect("never braked");
-    assert!(flags[first_brake..].iter().all(|f| f & 1 == 0), "enabled again after the brake");
+    assert!(
+        flags[first_brake..].iter().all(|f| f & 1 == 0),
+        "enabled again after the brake"
+    );
     let p = read_json(&run_dir.join("plant-report.json"));
     assert_eq!(num(&p, "plant.moved_while_braked_rad"), 0.0);
     assert!(num(&p, "driver.braked_ticks") > 0.0);
@@ -372,28 +529,52 @@ fn a_latched_plant_stays_braked_until_a_controller_rearms_it() {
     let _s = serial();
     let dir = scratch("rearm");
     let scenario = default_scenario_with_arm(&dir, "fi-rearm");
-    let text = std::fs::read_to_string(&scenario).unwrap().replacen("[timing]", "[timing]\nduration_s = 2.0", 1);
+    let text = std::fs::read_to_string(&scenario).unwrap().replacen(
+        "[timing]",
+        "[timing]\nduration_s = 2.0",
+        1,
+    );
     std::fs::write(&scenario, text).unwrap();
     let sc = scenario.to_str().unwrap();
     let plant_dir = dir.join("plant");
     std::fs::create_dir_all(&plant_dir).unwrap();
     let mut plant = Daemon(
         Command::new(bin("plant-emulator"))
-            .args(["run", "--scenario", sc, "--out", plant_dir.to_str().unwrap()])
+            .args([
+                "run",
+                "--scenario",
+                sc,
+                "--out",
+                plant_dir.to_str().unwrap(),
+            ])
             .stderr(Stdio::null())
             .spawn()
             .unwrap(),
     );
     // Controller 1 is killed during the trajectory's 1 s hold (so that the arm stays at the
     // start point the next controller begins from): the plant latches its brake.
-    let mut first = Daemon(Command::new(bin("controller")).args(["--scenario", sc]).stderr(Stdio::null()).spawn().unwrap());
+    let mut first = Daemon(
+        Command::new(bin("controller"))
+            .args(["--scenario", sc])
+            .stderr(Stdio::null())
+            .spawn()
+            .unwrap(),
+    );
     std::thread::sleep(Duration::from_millis(600));
     kill(first.id(), SIGKILL);
     first.0.wait().unwrap();
     std::thread::sleep(Duration::from_millis(100));
     // Controller 2 does not re-arm: the plant stays braked and the controller faults.
-    let second = Command::new(bin("controller")).args(["--scenario", sc]).output().unwrap();
-    assert_eq!(second.status.code(), Some(3), "{}", String::from_utf8_lossy(&second.stderr));
+    let second = Command::new(bin("controller"))
+        .args(["--scenario", sc])
+        .output()
+        .unwrap();
+    assert_eq!(
+        second.status.code(),
+        Some(3),
+        "{}",
+        String::from_utf8_lossy(&second.stderr)
+    );
     // Controller 3 re-arms explicitly and completes its run.
     let out3 = dir.join("third");
     std::fs::create_dir_all(&out3).unwrap();
@@ -401,12 +582,28 @@ fn a_latched_plant_stays_braked_until_a_controller_rearms_it() {
         .args(["--scenario", sc, "--rearm", "--out", out3.to_str().unwrap()])
         .output()
         .unwrap();
-    assert_eq!(third.status.code(), Some(0), "{}", String::from_utf8_lossy(&third.stderr));
+    assert_eq!(
+        third.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&third.stderr)
+    );
     plant.stop();
     let p = read_json(&plant_dir.join("plant-report.json"));
-    let kinds: Vec<String> = events(&p, "driver.events").into_iter().map(|e| e.1).collect();
-    assert_eq!(kinds.first().map(String::as_str), Some("command_stale"), "{kinds:?}");
-    assert_eq!(kinds.iter().filter(|k| *k == "rearmed").count(), 1, "{kinds:?}");
+    let kinds: Vec<String> = events(&p, "driver.events")
+        .into_iter()
+        .map(|e| e.1)
+        .collect();
+    assert_eq!(
+        kinds.first().map(String::as_str),
+        Some("command_stale"),
+        "{kinds:?}"
+    );
+    assert_eq!(
+        kinds.iter().filter(|k| *k == "rearmed").count(),
+        1,
+        "{kinds:?}"
+    );
     let c3 = read_json(&out3.join("controller-report.json"));
     assert_eq!(c3["end_reason"], "completed");
     assert!(num(&c3, "tracking.rms_error_m") < 2e-3);

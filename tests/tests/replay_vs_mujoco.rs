@@ -20,22 +20,54 @@ fn check(arm: &Path, dir: &Path, label: &str, x0: &str) {
     let traj = dir.join(format!("{label}-traj.csv"));
     let gen = Command::new("python3")
         .arg(&script)
-        .args(["gen", "--arm", arm.to_str().unwrap(), "--out", tau.to_str().unwrap(), "--seed", "7"])
+        .args([
+            "gen",
+            "--arm",
+            arm.to_str().unwrap(),
+            "--out",
+            tau.to_str().unwrap(),
+            "--seed",
+            "7",
+        ])
         .output()
         .unwrap();
-    assert!(gen.status.success(), "{label}: gen failed: {}", String::from_utf8_lossy(&gen.stderr));
+    assert!(
+        gen.status.success(),
+        "{label}: gen failed: {}",
+        String::from_utf8_lossy(&gen.stderr)
+    );
     let replay = Command::new(bin("plant-emulator"))
-        .args(["replay", "--arm", arm.to_str().unwrap(), "--torques", tau.to_str().unwrap()])
+        .args([
+            "replay",
+            "--arm",
+            arm.to_str().unwrap(),
+            "--torques",
+            tau.to_str().unwrap(),
+        ])
         .arg(format!("--x0={x0}"))
         .args(["--out", traj.to_str().unwrap()])
         .output()
         .unwrap();
-    assert!(replay.status.success(), "{label}: replay failed: {}", String::from_utf8_lossy(&replay.stderr));
+    assert!(
+        replay.status.success(),
+        "{label}: replay failed: {}",
+        String::from_utf8_lossy(&replay.stderr)
+    );
     let rows = std::fs::read_to_string(&traj).unwrap().lines().count();
-    assert_eq!(rows, 2001 + 1, "{label}: one row per torque row plus the header");
+    assert_eq!(
+        rows,
+        2001 + 1,
+        "{label}: one row per torque row plus the header"
+    );
     let out = Command::new("python3")
         .arg(&script)
-        .args(["check", "--arm", arm.to_str().unwrap(), "--torques", tau.to_str().unwrap()])
+        .args([
+            "check",
+            "--arm",
+            arm.to_str().unwrap(),
+            "--torques",
+            tau.to_str().unwrap(),
+        ])
         .arg(format!("--x0={x0}"))
         .args(["--traj", traj.to_str().unwrap(), "--tol", "1e-6"])
         .output()
@@ -48,7 +80,13 @@ fn check(arm: &Path, dir: &Path, label: &str, x0: &str) {
     );
 }
 
-fn variant(src: &Path, dir: &Path, label: &str, gravity: bool, damping: bool) -> std::path::PathBuf {
+fn variant(
+    src: &Path,
+    dir: &Path,
+    label: &str,
+    gravity: bool,
+    damping: bool,
+) -> std::path::PathBuf {
     let mut text = std::fs::read_to_string(src).unwrap();
     if !gravity {
         let start = text.find("gravity").unwrap();
@@ -58,7 +96,13 @@ fn variant(src: &Path, dir: &Path, label: &str, gravity: bool, damping: bool) ->
     if !damping {
         text = text
             .lines()
-            .map(|l| if l.trim_start().starts_with("damping") { "damping = 0.0".to_string() } else { l.to_string() })
+            .map(|l| {
+                if l.trim_start().starts_with("damping") {
+                    "damping = 0.0".to_string()
+                } else {
+                    l.to_string()
+                }
+            })
             .collect::<Vec<_>>()
             .join("\n");
     }
@@ -84,7 +128,13 @@ fn replay_agrees_with_mujoco_with_and_without_gravity_and_damping() {
         ("reedman", false, false),
     ] {
         let label = format!("{arm}-g{}-d{}", gravity as u8, damping as u8);
-        let path = variant(&arms.join(format!("{arm}.toml")), &dir, &label, gravity, damping);
+        let path = variant(
+            &arms.join(format!("{arm}.toml")),
+            &dir,
+            &label,
+            gravity,
+            damping,
+        );
         check(&path, &dir, &label, "0.3,0.9,0.5,-0.5");
     }
 }
@@ -98,7 +148,10 @@ fn replay_rejects_a_malformed_torque_file_naming_it() {
         .args([
             "replay",
             "--arm",
-            workspace_root().join("scenarios/arms/suresh.toml").to_str().unwrap(),
+            workspace_root()
+                .join("scenarios/arms/suresh.toml")
+                .to_str()
+                .unwrap(),
             "--torques",
             tau.to_str().unwrap(),
             "--x0=0,0,0,0",
@@ -109,6 +162,9 @@ fn replay_rejects_a_malformed_torque_file_naming_it() {
         .unwrap();
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "{stderr}");
-    assert!(stderr.contains("tau.csv") && stderr.contains("line 3") && stderr.contains("tau2"), "{stderr}");
+    assert!(
+        stderr.contains("tau.csv") && stderr.contains("line 3") && stderr.contains("tau2"),
+        "{stderr}"
+    );
     assert!(!dir.join("traj.csv").exists(), "no output for bad input");
 }

@@ -61,7 +61,10 @@ fn default_run_completes_one_trajectory_with_two_live_daemons() {
     let out = child.wait_with_output().unwrap();
     let stdout = String::from_utf8_lossy(&out.stdout);
     let stderr = String::from_utf8_lossy(&out.stderr);
-    assert!(out.status.success(), "armloop run failed:\n{stdout}\n{stderr}");
+    assert!(
+        out.status.success(),
+        "armloop run failed:\n{stdout}\n{stderr}"
+    );
     assert!(
         seen.contains("controller") && seen.contains("plant-emulator"),
         "expected live children `controller` and `plant-emulator`, saw {seen:?}"
@@ -100,20 +103,33 @@ fn default_run_completes_one_trajectory_with_two_live_daemons() {
     ] {
         let mut cur = &s;
         for k in key.split('.') {
-            cur = cur.get(k).unwrap_or_else(|| panic!("summary.json lacks `{key}`"));
+            cur = cur
+                .get(k)
+                .unwrap_or_else(|| panic!("summary.json lacks `{key}`"));
         }
     }
     assert_eq!(s["law"], "method1");
     assert_eq!(num(&s, "period_us"), 1000.0);
     assert_eq!(num(&s, "ipc.frames_lost"), 0.0, "{s:#}");
     let rms = num(&s, "tracking.rms_error_m");
-    assert!(rms > 0.0 && rms < 2e-3, "RMS tracking error {rms} m, want < 2 mm");
+    assert!(
+        rms > 0.0 && rms < 2e-3,
+        "RMS tracking error {rms} m, want < 2 mm"
+    );
     // One whole trajectory: 1 s hold + 2 pi s at 1 kHz; skipped releases are not cycles.
     let cycles = num(&s, "cycles");
     let skipped = num(&s, "timing.skipped_releases");
-    assert_eq!(cycles + skipped, 7283.0, "cycles {cycles} + skipped {skipped}");
+    assert_eq!(
+        cycles + skipped,
+        7283.0,
+        "cycles {cycles} + skipped {skipped}"
+    );
     assert_eq!(s["end_reason"], "completed");
-    assert_eq!(num(&s, "rt.allocations_in_loop"), 0.0, "the loop allocated from the heap");
+    assert_eq!(
+        num(&s, "rt.allocations_in_loop"),
+        0.0,
+        "the loop allocated from the heap"
+    );
     let pc = num(&s, "processes.controller.pid");
     let pp = num(&s, "processes.plant-emulator.pid");
     assert_ne!(pc, pp);
@@ -130,24 +146,35 @@ fn default_run_completes_one_trajectory_with_two_live_daemons() {
     let csv = std::fs::read_to_string(run_dir.join("telemetry.csv")).unwrap();
     let mut lines = csv.lines();
     let header: Vec<&str> = lines.next().unwrap().split(',').collect();
-    for col in ["t_s", "q1", "q2", "dq1", "dq2", "x", "y", "x_ref", "y_ref", "tau1", "tau2"] {
+    for col in [
+        "t_s", "q1", "q2", "dq1", "dq2", "x", "y", "x_ref", "y_ref", "tau1", "tau2",
+    ] {
         assert!(header.contains(&col), "telemetry.csv lacks column {col}");
     }
     assert_eq!(lines.count() as f64, cycles);
     // The resolved scenario and both daemons' reports are there.
-    for f in ["scenario.toml", "controller-report.json", "plant-report.json"] {
+    for f in [
+        "scenario.toml",
+        "controller-report.json",
+        "plant-report.json",
+    ] {
         assert!(run_dir.join(f).is_file(), "{f} missing");
     }
     let plant = read_json(&run_dir.join("plant-report.json"));
     assert_eq!(num(&plant, "driver.command_frames_lost"), 0.0);
-    assert!(stdout.contains("tracking"), "no summary for a person:\n{stdout}");
+    assert!(
+        stdout.contains("tracking"),
+        "no summary for a person:\n{stdout}"
+    );
 }
 
 #[test]
 fn a_bad_scenario_gets_one_clear_error_and_starts_nothing() {
     let _serial = serial();
     let dir = scratch("bad_scenario");
-    let good = std::fs::read_to_string(armloop_tests::workspace_root().join("scenarios/default.toml")).unwrap();
+    let good =
+        std::fs::read_to_string(armloop_tests::workspace_root().join("scenarios/default.toml"))
+            .unwrap();
     let cases = [
         ("period0.toml", good.replacen("period_us = 1000", "period_us = 0", 1), "timing.period_us"),
         ("unknown.toml", good.replacen("[timing]", "[timing]\nperiod_ms = 1", 1), "period_ms"),
@@ -187,9 +214,22 @@ fn a_bad_scenario_gets_one_clear_error_and_starts_nothing() {
         ]);
         let stderr = String::from_utf8_lossy(&out.stderr);
         assert_eq!(out.status.code(), Some(2), "{name}: {stderr}");
-        assert!(stderr.contains(name), "{name}: the error does not name the file: {stderr}");
-        assert!(stderr.contains(field), "{name}: the error does not name `{field}`: {stderr}");
-        assert_eq!(stderr.lines().count(), 1, "{name}: one error line expected: {stderr}");
-        assert!(!run_dir.exists(), "{name}: a run folder was created for a bad scenario");
+        assert!(
+            stderr.contains(name),
+            "{name}: the error does not name the file: {stderr}"
+        );
+        assert!(
+            stderr.contains(field),
+            "{name}: the error does not name `{field}`: {stderr}"
+        );
+        assert_eq!(
+            stderr.lines().count(),
+            1,
+            "{name}: one error line expected: {stderr}"
+        );
+        assert!(
+            !run_dir.exists(),
+            "{name}: a run folder was created for a bad scenario"
+        );
     }
 }

@@ -157,7 +157,9 @@ fn main() -> ExitCode {
                     match outcome.failure {
                         None if outcome.ok => ExitCode::SUCCESS,
                         None => {
-                            eprintln!("armloop: the controller wrote no report; see {dir}/controller.log");
+                            eprintln!(
+                                "armloop: the controller wrote no report; see {dir}/controller.log"
+                            );
                             ExitCode::from(1)
                         }
                         Some(f) => {

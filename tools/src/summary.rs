@@ -160,7 +160,8 @@ pub fn build(
             frames_lost: c.ipc.sensor_frames_lost + command_frames_lost,
             sensor_frames_lost: c.ipc.sensor_frames_lost,
             command_frames_lost,
-            invalid_frames: c.ipc.invalid_frames + p.map(|p| p.driver.invalid_commands).unwrap_or(0),
+            invalid_frames: c.ipc.invalid_frames
+                + p.map(|p| p.driver.invalid_commands).unwrap_or(0),
             telemetry_rows: c.ipc.telemetry_rows,
             telemetry_dropped: c.ipc.telemetry_dropped,
         },
@@ -201,7 +202,11 @@ pub fn render(s: &Summary, dir: &str) -> String {
         s.scenario,
         s.law,
         s.period_us,
-        if s.timing.trigger.is_empty() { "timer" } else { s.timing.trigger.as_str() },
+        if s.timing.trigger.is_empty() {
+            "timer"
+        } else {
+            s.timing.trigger.as_str()
+        },
         s.cycles,
         s.duration_s
     );
@@ -245,7 +250,10 @@ pub fn render(s: &Summary, dir: &str) -> String {
     } else {
         out += &format!("  safety             {} events:\n", s.safety.events.len());
         for e in s.safety.events.iter().take(10) {
-            out += &format!("    t={} ns {} {}: {}\n", e.t_ns, e.source, e.kind, e.reason);
+            out += &format!(
+                "    t={} ns {} {}: {}\n",
+                e.t_ns, e.source, e.kind, e.reason
+            );
         }
     }
     out

@@ -19,15 +19,31 @@ fn following_the_pointer_passes_a_joint_reversal_safely_and_the_tangent_push_sta
     assert_eq!(p.fault, None);
     assert_eq!(pt.motion_against_user_samples, 0, "{:?}", p.truth);
     assert_eq!(pt.motion_without_user_samples, 0, "{:?}", p.truth);
-    assert!(pt.max_error_m < 1.6e-3, "peak tip error {} m", pt.max_error_m);
+    assert!(
+        pt.max_error_m < 1.6e-3,
+        "peak tip error {} m",
+        pt.max_error_m
+    );
     // Beyond the first joint reversal (40.6 deg of arc after the start).
-    assert!(pt.progress_fraction > 0.14, "progress {}", pt.progress_fraction);
-    assert!(pt.events.contains_key("direction_blocked"), "{:?}", pt.events);
+    assert!(
+        pt.progress_fraction > 0.14,
+        "progress {}",
+        pt.progress_fraction
+    );
+    assert!(
+        pt.events.contains_key("direction_blocked"),
+        "{:?}",
+        pt.events
+    );
     let (t, tt) = run("reedman-tangent", 12.0);
     assert_eq!(tt.motion_against_user_samples, 0, "{:?}", t.truth);
     assert_eq!(tt.motion_without_user_samples, 0, "{:?}", t.truth);
     // The tangent push stops at the first reversal: 40.6 of 360 deg.
-    assert!(tt.progress_fraction < 0.12, "tangent progress {}", tt.progress_fraction);
+    assert!(
+        tt.progress_fraction < 0.12,
+        "tangent progress {}",
+        tt.progress_fraction
+    );
     assert!(pt.progress_fraction > tt.progress_fraction + 0.02);
 }
 

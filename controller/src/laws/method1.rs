@@ -114,6 +114,9 @@ mod tests {
             .unwrap();
         // The commanded acceleration M^-1 tau has the sign of the error on joint 1.
         let acc = arm.mass_matrix(q).try_inverse().unwrap() * out.tau;
-        assert!((acc[0] - 60.0).abs() < 1e-6 && acc[1].abs() < 1e-6, "{acc:?}");
+        assert!(
+            (acc[0] - 60.0).abs() < 1e-6 && acc[1].abs() < 1e-6,
+            "{acc:?}"
+        );
     }
 }

@@ -96,7 +96,15 @@ impl Law {
                 Self::Method2(law)
             }),
             LawKind::Method3 => c.method3.as_ref().map(|m| {
-                let mut law = Method3::new(arm.clone(), m.kp, m.kd, m.form, m.g_wob, m.nominal_mass, m.observer);
+                let mut law = Method3::new(
+                    arm.clone(),
+                    m.kp,
+                    m.kd,
+                    m.form,
+                    m.g_wob,
+                    m.nominal_mass,
+                    m.observer,
+                );
                 law.set_rotor_inertia(v2(m.rotor_inertia));
                 Self::Method3(law)
             }),
@@ -108,13 +116,20 @@ impl Law {
                     m.ki,
                     m.elbow,
                     v2(m.viscous_friction),
-                    m.cancel_disturbance.as_ref().map(KnownDisturbance::from_config),
+                    m.cancel_disturbance
+                        .as_ref()
+                        .map(KnownDisturbance::from_config),
                 ))
             }),
-            LawKind::CtPdMatsuoka => c
-                .ct_pd_matsuoka
-                .as_ref()
-                .map(|m| Self::CtPd(CtPd::new(arm.clone(), m.k, m.b, m.elbow, v2(m.viscous_friction)))),
+            LawKind::CtPdMatsuoka => c.ct_pd_matsuoka.as_ref().map(|m| {
+                Self::CtPd(CtPd::new(
+                    arm.clone(),
+                    m.k,
+                    m.b,
+                    m.elbow,
+                    v2(m.viscous_friction),
+                ))
+            }),
             // It needs the path too: see `Law::from_scenario`.
             LawKind::ReedmanGuided => None,
         }
@@ -164,17 +179,28 @@ impl Law {
     pub fn describe(&self) -> String {
         match self {
             Self::Method1(l) => match l.nominal_inertia {
-                Some(j) => format!("method1(independent joints, J_n = [{}, {}] kg m^2)", j[0], j[1]),
+                Some(j) => format!(
+                    "method1(independent joints, J_n = [{}, {}] kg m^2)",
+                    j[0], j[1]
+                ),
                 None => "method1(computed torque on the nominal model)".to_string(),
             },
             Self::Method2(l) => format!("method2({:?})", l.form).to_lowercase(),
-            Self::Method3(l) => format!("method3({:?} core, {:?} WOB)", l.core_form(), l.wob.nominal).to_lowercase(),
+            Self::Method3(l) => {
+                format!("method3({:?} core, {:?} WOB)", l.core_form(), l.wob.nominal).to_lowercase()
+            }
             Self::CtPid(l) => format!(
                 "ct_pid({})",
-                if l.cancels_disturbance() { "tau_d in the law" } else { "nominal model, tau_d in the plant only" }
+                if l.cancels_disturbance() {
+                    "tau_d in the law"
+                } else {
+                    "nominal model, tau_d in the plant only"
+                }
             ),
             Self::CtPd(_) => "ct_pd_matsuoka".to_string(),
-            Self::ReedmanGuided(_) => "reedman_guided(000 eqs. (1), (2), (14)-(21), pointer)".to_string(),
+            Self::ReedmanGuided(_) => {
+                "reedman_guided(000 eqs. (1), (2), (14)-(21), pointer)".to_string()
+            }
         }
     }
 }

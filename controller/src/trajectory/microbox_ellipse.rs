@@ -64,7 +64,11 @@ mod tests {
         let e = paper();
         for t in [0.0, 0.5, 1.0, e.duration_s(), e.duration_s() + 1.0] {
             let r = e.sample(t);
-            assert!((r.p - Vec2::new(0.224, 0.06)).norm() < 1e-12, "t={t}: {:?}", r.p);
+            assert!(
+                (r.p - Vec2::new(0.224, 0.06)).norm() < 1e-12,
+                "t={t}: {:?}",
+                r.p
+            );
             assert!(r.v.norm() < 1e-12);
         }
     }

@@ -43,13 +43,19 @@ pub struct DualWormArm {
     dq: Vec2,
     handle_force: Vec2,
     tau_act: Vec2,
+    tau_act_mean: Vec2,
     substep_s: f64,
 }
 
 impl DualWormArm {
     /// The arm of `params` with the joints of `cfg`, at rest at link angles `q0` (rad) with the
     /// springs relaxed; every motor unpowered.
-    pub fn new(params: &ArmParams, cfg: &DualWormPlantConfig, kind: DriveKind, q0: [f64; 2]) -> Self {
+    pub fn new(
+        params: &ArmParams,
+        cfg: &DualWormPlantConfig,
+        kind: DriveKind,
+        q0: [f64; 2],
+    ) -> Self {
         let mesh = Mesh {
             stiffness: cfg.mesh_stiffness,
             damping: cfg.mesh_damping,
@@ -78,6 +84,7 @@ impl DualWormArm {
             dq: Vec2::zeros(),
             handle_force: Vec2::zeros(),
             tau_act: Vec2::zeros(),
+            tau_act_mean: Vec2::zeros(),
             substep_s: 1.0 / cfg.substep_hz,
         }
     }
@@ -133,6 +140,13 @@ impl DualWormArm {
         Vec2::new(t(0), t(1))
     }
 
+    /// The link torques averaged over the last [`DualWormArm::step`] (N m): the user's torque
+    /// as the joint felt it over that interval, free of the sub-millisecond ringing of a
+    /// contact impact.
+    pub fn mean_link_torques(&self) -> Vec2 {
+        self.tau_act_mean
+    }
+
     /// The torques the drives put on the wheels at the last sub-step (N m).
     pub fn drive_torques(&self) -> Vec2 {
         let s = |n: usize| self.joints[n].mesh_torques().iter().sum::<f64>();
@@ -156,20 +170,26 @@ impl DualWormArm {
         let m = self.arm.mass_matrix(q);
         let (m11, m12, m22) = (m[(0, 0)], m[(0, 1)], m[(1, 1)]);
         let det = m11 * m22 - m12 * m12;
-        let ddq = Vec2::new((m22 * rhs[0] - m12 * rhs[1]) / det, (m11 * rhs[1] - m12 * rhs[0]) / det);
+        let ddq = Vec2::new(
+            (m22 * rhs[0] - m12 * rhs[1]) / det,
+            (m11 * rhs[1] - m12 * rhs[0]) / det,
+        );
         self.dq += ddq * dt;
         self.q += self.dq * dt;
     }
 
     /// Advances the arm by `dt` seconds in equal sub-steps no longer than the configured one.
     pub fn step(&mut self, dt: f64) {
-        if !(dt > 0.0) {
+        if dt.is_nan() || dt <= 0.0 {
             return;
         }
         let n = (dt / self.substep_s).ceil().max(1.0);
         let h = dt / n;
+        let mut sum = Vec2::zeros();
         for _ in 0..n as u64 {
             self.substep(h);
+            sum += self.tau_act;
         }
+        self.tau_act_mean = sum / n;
     }
 }

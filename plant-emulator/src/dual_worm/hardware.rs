@@ -102,7 +102,9 @@ impl DualWormEmulator {
     pub fn advance_period(&mut self) {
         let dt = self.period_ns as f64 * 1e-9;
         let t = self.t_s() + dt;
-        self.handle = self.operator.step(t, dt, self.arm.truth().tip, self.pointer);
+        self.handle = self
+            .operator
+            .step(t, dt, self.arm.truth().tip, self.pointer);
         self.arm.set_handle_force(self.handle.force);
         self.arm.step(dt);
         self.periods += 1;
@@ -189,7 +191,12 @@ impl DualWormEmulator {
             initial_q: s.plant.initial_q,
             encoder_counts_per_rev: s.plant.encoder_counts_per_rev,
             period_ns: s.timing.period_ns(),
-            f_u_min: s.controller.reedman.as_ref().map(|c| c.f_u_min).unwrap_or(0.0),
+            f_u_min: s
+                .controller
+                .reedman
+                .as_ref()
+                .map(|c| c.f_u_min)
+                .unwrap_or(0.0),
         }))
     }
 }

@@ -207,7 +207,11 @@ mod tests {
         let tip = Vec2::new(0.625, 0.15);
         let mut o = VirtualOperator::new(&cfg(PushRule::Tangent), path());
         let h = o.step(1.0, 1e-3, tip, [0.0; 2]);
-        assert!((h.force - Vec2::new(0.0, 10.0)).norm() < 1e-9, "{:?}", h.force);
+        assert!(
+            (h.force - Vec2::new(0.0, 10.0)).norm() < 1e-9,
+            "{:?}",
+            h.force
+        );
         let mut a = VirtualOperator::new(&cfg(PushRule::Against), path());
         assert!((a.step(1.0, 1e-3, tip, [0.0; 2]).force - Vec2::new(0.0, -10.0)).norm() < 1e-9);
         // Pointer: turns from the tangent (+y) toward the pointer (+x) with tau = 0.1 s.

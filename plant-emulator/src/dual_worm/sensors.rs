@@ -79,7 +79,8 @@ impl DualWormSensors {
             for w in 0..2 {
                 let i = joint.motor_current(w);
                 current[2 * n + w] = if w < joint.worm_count() {
-                    self.current.convert(i + self.noise.normal(self.current_noise))
+                    self.current
+                        .convert(i + self.noise.normal(self.current_noise))
                 } else {
                     0.0
                 };
@@ -93,7 +94,10 @@ impl DualWormSensors {
         }
         let drive = arm.drive_torques();
         SensorReading {
-            q: [self.encoder.measure(truth.theta[0]), self.encoder.measure(truth.theta[1])],
+            q: [
+                self.encoder.measure(truth.theta[0]),
+                self.encoder.measure(truth.theta[1]),
+            ],
             dq: None,
             tau_act,
             motor_current: current,

@@ -17,7 +17,8 @@ pub const MOTION_EPS_RAD: f64 = 1e-9;
 pub struct MotionTruth {
     /// Periods observed.
     pub periods: u64,
-    /// Periods in which a joint's drive moved against the sign of its true link torque.
+    /// Periods in which a joint's drive moved against the sign of its true link torque
+    /// (averaged over the period).
     pub motion_against_user: u64,
     /// Periods in which a joint's drive moved while the handle was released or the true
     /// |F_u| was below F_u,min.
@@ -97,7 +98,9 @@ impl TruthRecorder {
             return;
         };
         self.counters.periods += 1;
-        let tau = arm.truth().tau_act;
+        // The sign of the user's torque over the period (a contact impact rings the link
+        // torque for a fraction of a millisecond).
+        let tau = arm.mean_link_torques();
         let released = !handle.gripped || handle.force.norm() < self.f_u_min;
         let (mut against, mut without) = (0.0f64, 0.0f64);
         for n in 0..2 {
@@ -130,7 +133,11 @@ mod tests {
     use super::*;
 
     fn m(theta: f64, lower: f64, upper: f64) -> JointMark {
-        JointMark { theta, lower, upper }
+        JointMark {
+            theta,
+            lower,
+            upper,
+        }
     }
 
     #[test]

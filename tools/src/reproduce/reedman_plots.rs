@@ -11,7 +11,11 @@ use std::path::Path;
 /// Every n-th sample goes into the plots (1 kHz runs of a minute are 60000 samples).
 const PLOT_EVERY: usize = 10;
 
-fn series(name: &str, r: &RunResult, f: impl Fn(&super::reedman_run::Sample) -> (f64, f64)) -> Series {
+fn series(
+    name: &str,
+    r: &RunResult,
+    f: impl Fn(&super::reedman_run::Sample) -> (f64, f64),
+) -> Series {
     Series {
         name: name.to_string(),
         points: r.samples.iter().step_by(PLOT_EVERY).map(f).collect(),
@@ -25,7 +29,11 @@ pub fn figures(dir: &Path, s: &Scenario, r: &RunResult) -> Result<(), ToolError>
         _ => [0.0, 0.0],
     };
     let title9 = format!("{}: Fig. 9, path (mm)", s.name);
-    let start = r.samples.first().map(|x| (x.x_ref[0] * 1e3, x.x_ref[1] * 1e3)).unwrap_or((0.0, 0.0));
+    let start = r
+        .samples
+        .first()
+        .map(|x| (x.x_ref[0] * 1e3, x.x_ref[1] * 1e3))
+        .unwrap_or((0.0, 0.0));
     let start_mark = Series {
         name: "start".to_string(),
         points: (0..=16)
@@ -64,10 +72,15 @@ pub fn figures(dir: &Path, s: &Scenario, r: &RunResult) -> Result<(), ToolError>
         &[
             series("e_x", r, |x| (x.t, (x.x_ref[0] - x.tip[0]) * 1e3)),
             series("e_y", r, |x| (x.t, (x.x_ref[1] - x.tip[1]) * 1e3)),
-            series("|e| encoder side", r, |x| (x.t, (x.x_ref - x.tip_encoders).norm() * 1e3)),
+            series("|e| encoder side", r, |x| {
+                (x.t, (x.x_ref - x.tip_encoders).norm() * 1e3)
+            }),
         ],
     )?;
-    let title12 = format!("{}: Fig. 12, user force from the gauges, J^-T tau_act (N)", s.name);
+    let title12 = format!(
+        "{}: Fig. 12, user force from the gauges, J^-T tau_act (N)",
+        s.name
+    );
     plot::draw(
         &dir.join("fig12_force.png"),
         &Chart::new(&title12, "t (s)", "N"),

@@ -8,7 +8,9 @@
 
 use crate::error::ToolError;
 use arm_model::{Arm, Vec2};
-use controller::laws::reedman::{JointDemand, JointMeasurement, UnwindingLaw, UnwindingSettings, WormJointModel};
+use controller::laws::reedman::{
+    JointDemand, JointMeasurement, UnwindingLaw, UnwindingSettings, WormJointModel,
+};
 use controller::velocity::VelocityEstimator;
 use plant_emulator::dual_worm::sensors::DualWormSensors;
 use plant_emulator::dual_worm::{DriveKind, DualWormArm, HandleState};
@@ -42,9 +44,17 @@ pub struct ReversalResult {
 /// Runs the test on `s`'s rig (its law settings, sensors, estimator), drive `kind`.
 pub fn reversal(s: &Scenario, kind: DriveKind) -> Result<ReversalResult, ToolError> {
     let bad = |what: &str| ToolError::RunFailed(format!("reedman reversal test: {what}"));
-    let mut plant = s.plant.dual_worm.clone().ok_or_else(|| bad("no [plant.dual_worm]"))?;
+    let mut plant = s
+        .plant
+        .dual_worm
+        .clone()
+        .ok_or_else(|| bad("no [plant.dual_worm]"))?;
     plant.link_compliance = false;
-    let c = s.controller.reedman.as_ref().ok_or_else(|| bad("no [controller.reedman]"))?;
+    let c = s
+        .controller
+        .reedman
+        .as_ref()
+        .ok_or_else(|| bad("no [controller.reedman]"))?;
     let TrajectoryConfig::GuidedCircle(path) = &s.trajectory else {
         return Err(bad("no guided_circle trajectory"));
     };
@@ -98,23 +108,44 @@ pub fn reversal(s: &Scenario, kind: DriveKind) -> Result<ReversalResult, ToolErr
             .try_inverse()
             .map(|m| m * tau_user)
             .unwrap_or_else(Vec2::zeros);
-        let handle = HandleState { force: f, gripped: true };
+        let handle = HandleState {
+            force: f,
+            gripped: true,
+        };
         let reading = sensors.sample(&arm, handle);
         let q = Vec2::new(reading.q[0], reading.q[1]);
         let dq = estimator.step(q, None, dt);
         // Joint 1's demand; joint 2 holds where it is.
         let qd1 = q0[0] + AMPLITUDE_RAD * (1.0 - (w * tm).cos());
-        let dqd1 = if t < settle { 0.0 } else { AMPLITUDE_RAD * w * (w * tm).sin() };
-        let ddqd1 = if t < settle { 0.0 } else { AMPLITUDE_RAD * w * w * (w * tm).cos() };
+        let dqd1 = if t < settle {
+            0.0
+        } else {
+            AMPLITUDE_RAD * w * (w * tm).sin()
+        };
+        let ddqd1 = if t < settle {
+            0.0
+        } else {
+            AMPLITUDE_RAD * w * w * (w * tm).cos()
+        };
         if dqd1 != 0.0 {
             last_sign = dqd1.signum();
         }
         let mut motor = [0.0; 4];
         for n in 0..2 {
             let d = if n == 0 {
-                JointDemand { q: qd1, dq: dqd1, ddq: ddqd1, moving: t >= settle }
+                JointDemand {
+                    q: qd1,
+                    dq: dqd1,
+                    ddq: ddqd1,
+                    moving: t >= settle,
+                }
             } else {
-                JointDemand { q: q0[1], dq: 0.0, ddq: 0.0, moving: false }
+                JointDemand {
+                    q: q0[1],
+                    dq: 0.0,
+                    ddq: 0.0,
+                    moving: false,
+                }
             };
             let m = JointMeasurement {
                 q: q[n],

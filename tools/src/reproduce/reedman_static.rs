@@ -54,9 +54,21 @@ fn worm_angles(e: &DualWormEmulator) -> [f64; 4] {
 
 /// A rig of `s` at link angles `q0`, pushed by a fixed-direction operator ramping to `force`
 /// along `dir` over 0.5 s from t = 0.5 s; motors never powered.
-fn rig(s: &Scenario, kind: DriveKind, q0: [f64; 2], dir: Vec2, force: f64) -> Result<DualWormEmulator, ToolError> {
-    let bad = |what: &str| ToolError::RunFailed(format!("reedman static test: the scenario has no {what}"));
-    let plant = s.plant.dual_worm.as_ref().ok_or_else(|| bad("[plant.dual_worm]"))?;
+fn rig(
+    s: &Scenario,
+    kind: DriveKind,
+    q0: [f64; 2],
+    dir: Vec2,
+    force: f64,
+) -> Result<DualWormEmulator, ToolError> {
+    let bad = |what: &str| {
+        ToolError::RunFailed(format!("reedman static test: the scenario has no {what}"))
+    };
+    let plant = s
+        .plant
+        .dual_worm
+        .as_ref()
+        .ok_or_else(|| bad("[plant.dual_worm]"))?;
     let TrajectoryConfig::GuidedCircle(path) = &s.trajectory else {
         return Err(bad("guided_circle trajectory"));
     };
@@ -91,7 +103,9 @@ fn run_until(e: &mut DualWormEmulator, t_end: f64) {
 
 fn centre_pose(s: &Scenario) -> Result<(Arm, Vec2, [f64; 2]), ToolError> {
     let TrajectoryConfig::GuidedCircle(path) = &s.trajectory else {
-        return Err(ToolError::RunFailed("reedman static test: no guided_circle trajectory".to_string()));
+        return Err(ToolError::RunFailed(
+            "reedman static test: no guided_circle trajectory".to_string(),
+        ));
     };
     let arm = Arm::new(&s.arm);
     let centre = Vec2::new(path.center[0], path.center[1]);
@@ -128,11 +142,9 @@ pub fn compliance(s: &Scenario) -> Result<StaticResult, ToolError> {
 pub fn unpowered(s: &Scenario, kind: DriveKind) -> Result<UnpoweredResult, ToolError> {
     let (arm, _, q0) = centre_pose(s)?;
     let force = 50.0;
-    let plant = s
-        .plant
-        .dual_worm
-        .as_ref()
-        .ok_or_else(|| ToolError::RunFailed("reedman 50 N test: no [plant.dual_worm]".to_string()))?;
+    let plant = s.plant.dual_worm.as_ref().ok_or_else(|| {
+        ToolError::RunFailed("reedman 50 N test: no [plant.dual_worm]".to_string())
+    })?;
     let backlash = plant.backlash_deg.to_radians();
     let link = |n: usize| {
         if plant.link_compliance {
@@ -146,7 +158,9 @@ pub fn unpowered(s: &Scenario, kind: DriveKind) -> Result<UnpoweredResult, ToolE
         1.0 / link(1) + 1.0 / plant.mesh_stiffness,
     ];
     let j = arm.jacobian(Vec2::new(q0[0], q0[1]));
-    let c = j * arm_model::Mat2::new(joint_compliance[0], 0.0, 0.0, joint_compliance[1]) * j.transpose();
+    let c = j
+        * arm_model::Mat2::new(joint_compliance[0], 0.0, 0.0, joint_compliance[1])
+        * j.transpose();
     let tip0 = arm.forward(Vec2::new(q0[0], q0[1]));
     // Lever of each joint: tip distance from that joint.
     let l1 = arm.params().link.first().map(|l| l.length).unwrap_or(0.0);

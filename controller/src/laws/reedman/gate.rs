@@ -60,13 +60,28 @@ mod tests {
     #[test]
     fn both_signs_must_match_with_margin_and_hysteresis() {
         let mut g = DirectionGate::new(0.4, 0.2);
-        assert!(!g.check([1.0, -1.0], [0.3, -1.0]), "below the opening margin");
+        assert!(
+            !g.check([1.0, -1.0], [0.3, -1.0]),
+            "below the opening margin"
+        );
         assert!(g.check([1.0, -1.0], [0.5, -1.0]));
-        assert!(g.check([1.0, -1.0], [0.25, -1.0]), "hysteresis keeps it open");
+        assert!(
+            g.check([1.0, -1.0], [0.25, -1.0]),
+            "hysteresis keeps it open"
+        );
         assert!(!g.check([1.0, -1.0], [0.15, -1.0]));
-        assert!(!g.check([1.0, -1.0], [0.3, -1.0]), "must exceed the opening margin again");
-        assert!(!g.check([1.0, -1.0], [1.0, 1.0]), "joint 2 pushed the wrong way");
-        assert!(g.check([1.0, 0.0], [1.0, 1.0]), "a still joint imposes nothing");
+        assert!(
+            !g.check([1.0, -1.0], [0.3, -1.0]),
+            "must exceed the opening margin again"
+        );
+        assert!(
+            !g.check([1.0, -1.0], [1.0, 1.0]),
+            "joint 2 pushed the wrong way"
+        );
+        assert!(
+            g.check([1.0, 0.0], [1.0, 1.0]),
+            "a still joint imposes nothing"
+        );
         // A direction change starts closed even with a large torque of the old sign.
         assert!(g.check([1.0, 1.0], [1.0, 1.0]));
         assert!(!g.check([-1.0, 1.0], [1.0, 1.0]));

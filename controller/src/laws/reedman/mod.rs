@@ -216,11 +216,19 @@ impl ReedmanGuided {
         // 000 eq. (2) speed, braked smoothly into the next stop (a joint reversal point or the
         // end of the path); an open gate lets the speed rise at path_accel, a closed one
         // stops the demand at once.
-        let mut v = if user && directions && !at_end { self.speed.speed(force) } else { 0.0 };
+        let mut v = if user && directions && !at_end {
+            self.speed.speed(force)
+        } else {
+            0.0
+        };
         let stop = self.path.next_reversal(self.s).min(s_end);
         v = v.min((2.0 * self.path_accel * (stop - self.s).max(0.0)).sqrt());
         let previous = self.s_dot;
-        self.s_dot = if v < self.s_dot { v } else { (self.s_dot + self.path_accel * dt).min(v) };
+        self.s_dot = if v < self.s_dot {
+            v
+        } else {
+            (self.s_dot + self.path_accel * dt).min(v)
+        };
         let mut s_new = self.s + self.s_dot * dt;
         if s_new >= stop - 1e-9 && self.s_dot > 0.0 {
             s_new = stop;
@@ -235,7 +243,8 @@ impl ReedmanGuided {
         let pj = self.path.joint(self.s)?;
         let dq_d = pj.dq_ds * self.s_dot;
         let j_dot = self.arm.jacobian_dot(pj.q, dq_d);
-        let acc = self.path.curvature(self.s) * self.s_dot * self.s_dot + self.path.tangent(self.s) * s_ddot
+        let acc = self.path.curvature(self.s) * self.s_dot * self.s_dot
+            + self.path.tangent(self.s) * s_ddot
             - j_dot * dq_d;
         let ddq_d = pj
             .jacobian
@@ -275,7 +284,11 @@ impl ReedmanGuided {
         }
         Ok(ReedmanOutput {
             motor,
-            pointer: if at_end_now { Vec2::zeros() } else { self.pointer },
+            pointer: if at_end_now {
+                Vec2::zeros()
+            } else {
+                self.pointer
+            },
             q_ref: pj.q,
             x_ref: self.path.point(self.s),
             progress: self.s - self.s_start,
@@ -296,7 +309,10 @@ mod tests {
     fn law() -> (ReedmanGuided, Arm) {
         let s = Scenario::builtin("reedman-pointer").unwrap();
         let arm = Arm::new(&s.arm);
-        (ReedmanGuided::from_scenario(&s, &arm).unwrap().unwrap(), arm)
+        (
+            ReedmanGuided::from_scenario(&s, &arm).unwrap().unwrap(),
+            arm,
+        )
     }
 
     /// An input where the arm sits exactly at `q` and the user pushes `force` there.
@@ -313,11 +329,19 @@ mod tests {
 
     /// Runs the law on an ideal arm that is always where the law wants it, the user pushing
     /// `push` newtons along the pointer, for `cycles` of 1 ms.
-    fn follow(l: &mut ReedmanGuided, arm: &Arm, q0: Vec2, push: f64, cycles: usize) -> (Vec2, ReedmanOutput) {
+    fn follow(
+        l: &mut ReedmanGuided,
+        arm: &Arm,
+        q0: Vec2,
+        push: f64,
+        cycles: usize,
+    ) -> (Vec2, ReedmanOutput) {
         let mut q = q0;
         let mut out = l.step(&input(arm, q, Vec2::zeros(), true), 1e-3).unwrap();
         for _ in 0..cycles {
-            out = l.step(&input(arm, q, out.pointer * push, true), 1e-3).unwrap();
+            out = l
+                .step(&input(arm, q, out.pointer * push, true), 1e-3)
+                .unwrap();
             q = out.q_ref;
         }
         (q, out)
@@ -338,7 +362,11 @@ mod tests {
                 Mode::BetaUnwinding => (out.motor[2 * n + 1], out.motor[2 * n]),
                 Mode::AlphaUnwinding => (out.motor[2 * n], out.motor[2 * n + 1]),
             };
-            assert!(s * lead >= 0.0 && (s * follow - 0.1).abs() < 1e-12, "{n}: {:?}", out.motor);
+            assert!(
+                s * lead >= 0.0 && (s * follow - 0.1).abs() < 1e-12,
+                "{n}: {:?}",
+                out.motor
+            );
         }
     }
 
@@ -379,27 +407,40 @@ mod tests {
         // Follow the pointer until the path reaches the first reversal (17.7 mm of arc).
         for _ in 0..20_000 {
             old_pointer = out.pointer;
-            out = l.step(&input(&arm, q, old_pointer * 10.0, true), 1e-3).unwrap();
+            out = l
+                .step(&input(&arm, q, old_pointer * 10.0, true), 1e-3)
+                .unwrap();
             q = out.q_ref;
             if out.progress >= first - 1e-12 {
                 break;
             }
         }
-        assert!((out.progress - first).abs() < 1e-9, "{} vs {first}", out.progress);
+        assert!(
+            (out.progress - first).abs() < 1e-9,
+            "{} vs {first}",
+            out.progress
+        );
         assert_eq!(out.path_speed, 0.0, "it arrives at rest");
         // The pointer now shows the cone of the motion to come.
         let sigma = l.path().direction(first).unwrap();
         let tau = arm.jacobian(q).transpose() * out.pointer;
-        assert!(sigma[0] * tau[0] > 0.0 && sigma[1] * tau[1] > 0.0, "{sigma:?} {tau:?}");
+        assert!(
+            sigma[0] * tau[0] > 0.0 && sigma[1] * tau[1] > 0.0,
+            "{sigma:?} {tau:?}"
+        );
         // A hand that keeps pushing the old way does not get the arm past the reversal.
         for _ in 0..500 {
-            let o = l.step(&input(&arm, q, old_pointer * 10.0, true), 1e-3).unwrap();
+            let o = l
+                .step(&input(&arm, q, old_pointer * 10.0, true), 1e-3)
+                .unwrap();
             assert_eq!(o.progress, out.progress);
         }
         // Turned to the new pointer, it goes on.
         let mut o = out;
         for _ in 0..500 {
-            o = l.step(&input(&arm, q, out.pointer * 10.0, true), 1e-3).unwrap();
+            o = l
+                .step(&input(&arm, q, out.pointer * 10.0, true), 1e-3)
+                .unwrap();
         }
         assert!(o.progress > first, "{}", o.progress);
     }
@@ -409,9 +450,13 @@ mod tests {
         let (mut l, arm) = law();
         let q0 = l.path().joint(0.0).unwrap().q;
         let (q, out) = follow(&mut l, &arm, q0, 10.0, 100);
-        let o = l.step(&input(&arm, q, out.pointer * 35.0, true), 1e-3).unwrap();
+        let o = l
+            .step(&input(&arm, q, out.pointer * 35.0, true), 1e-3)
+            .unwrap();
         assert!(o.events.handle.force_over_max && o.alarm);
-        let o = l.step(&input(&arm, q, out.pointer * 35.0, true), 1e-3).unwrap();
+        let o = l
+            .step(&input(&arm, q, out.pointer * 35.0, true), 1e-3)
+            .unwrap();
         assert!(!o.events.handle.force_over_max && o.alarm);
         assert_eq!(o.events.list().iter().flatten().count(), 0);
     }

@@ -51,9 +51,9 @@ impl HandleMonitor {
     /// One cycle with the switch state and |F_u| (N).
     pub fn update(&mut self, deadman_closed: bool, force: f64) -> HandleEvents {
         let below = if self.below {
-            !(force >= self.f_min + self.band)
+            force.is_nan() || force < self.f_min + self.band
         } else {
-            !(force >= self.f_min)
+            force.is_nan() || force < self.f_min
         };
         let over = if self.over {
             force > self.f_alarm - self.band
@@ -86,7 +86,11 @@ mod tests {
         assert!(m.update(true, 31.0).force_over_max);
         assert_eq!(m.update(true, 35.0), HandleEvents::default());
         assert!(m.alarm());
-        assert_eq!(m.update(true, 29.5), HandleEvents::default(), "still over: within the band");
+        assert_eq!(
+            m.update(true, 29.5),
+            HandleEvents::default(),
+            "still over: within the band"
+        );
         assert!(!m.update(true, 20.0).force_over_max);
         assert!(m.update(true, 4.0).force_below_min);
         assert_eq!(m.update(true, 3.0), HandleEvents::default());

@@ -183,7 +183,10 @@ mod tests {
     use arm_model::ArmParams;
 
     pub(crate) fn circle() -> GuidedCircle {
-        let arm = Arm::new(&ArmParams::from_toml_str(scenarios::builtin_arm("reedman").unwrap(), "reedman").unwrap());
+        let arm = Arm::new(
+            &ArmParams::from_toml_str(scenarios::builtin_arm("reedman").unwrap(), "reedman")
+                .unwrap(),
+        );
         GuidedCircle::new(
             &GuidedCircleConfig {
                 center: [0.60, 0.15],
@@ -225,7 +228,10 @@ mod tests {
         }
         // Joint 1 reverses about 40.6 deg of arc after the 20 deg start (at 60.6 deg).
         let first = c.next_reversal(0.0);
-        assert!((first / 0.025 - 40.6f64.to_radians()).abs() < 0.01, "{first}");
+        assert!(
+            (first / 0.025 - 40.6f64.to_radians()).abs() < 0.01,
+            "{first}"
+        );
         assert!(c.next_reversal(c.lap_length() + 1e-3) > c.lap_length());
     }
 }

@@ -14,7 +14,10 @@ fn perp(v: Vec2) -> Vec2 {
 /// the cone {F : sigma_n (J^T F)_n > 0}. With one joint still (sigma = 0) the half-plane's
 /// centre; with none moving, or a degenerate cone, zero (no pointer).
 pub fn cone_pointer(j: &Mat2, sigma: [f64; 2]) -> Vec2 {
-    let cols = [Vec2::new(j[(0, 0)], j[(1, 0)]), Vec2::new(j[(0, 1)], j[(1, 1)])];
+    let cols = [
+        Vec2::new(j[(0, 0)], j[(1, 0)]),
+        Vec2::new(j[(0, 1)], j[(1, 1)]),
+    ];
     let moving: Vec2 = Vec2::new(sigma[0], sigma[1]);
     match (moving[0] != 0.0, moving[1] != 0.0) {
         (false, false) => Vec2::zeros(),

@@ -110,7 +110,12 @@ pub struct UnwindingLaw {
 
 impl UnwindingLaw {
     /// The law on `model` with the gains of both modes.
-    pub fn new(model: WormJointModel, alpha: UnwindingGains, beta: UnwindingGains, set: UnwindingSettings) -> Self {
+    pub fn new(
+        model: WormJointModel,
+        alpha: UnwindingGains,
+        beta: UnwindingGains,
+        set: UnwindingSettings,
+    ) -> Self {
         Self {
             model,
             alpha,
@@ -128,7 +133,14 @@ impl UnwindingLaw {
     }
 
     /// The commands of joint `n` (0 or 1) for motion sign `sign` over a cycle of `dt` (s).
-    pub fn joint(&mut self, n: usize, sign: f64, d: &JointDemand, m: &JointMeasurement, dt: f64) -> JointCommand {
+    pub fn joint(
+        &mut self,
+        n: usize,
+        sign: f64,
+        d: &JointDemand,
+        m: &JointMeasurement,
+        dt: f64,
+    ) -> JointCommand {
         let n = n.min(1);
         let mode = Mode::for_direction(sign, self.mode[n]);
         if mode != self.mode[n] {
@@ -155,8 +167,16 @@ impl UnwindingLaw {
         let follow = s * self.follow[n];
         if !d.moving {
             // Hold: the leading worm self-locks, the follower keeps the wheel clamped.
-            let motor = if self.set.single_worm { [0.0, 0.0] } else { Self::place(mode, 0.0, follow) };
-            return JointCommand { motor, mode, clamped: false };
+            let motor = if self.set.single_worm {
+                [0.0, 0.0]
+            } else {
+                Self::place(mode, 0.0, follow)
+            };
+            return JointCommand {
+                motor,
+                mode,
+                clamped: false,
+            };
         }
         // The friction regime of eqs. (6)-(7) from the measured rate, the sign from the mode
         // (erratum 000-13).
@@ -170,9 +190,13 @@ impl UnwindingLaw {
             match mode {
                 // 000 eq. (14) / (18), corrected per 000-2: the follower's measured torque is
                 // this joint's own beta motor.
-                Mode::AlphaUnwinding => (t.j_eff * accel + t.c_eff * m.dq - t.b_b * m.motor[1] - m.tau_act) / t.b_a,
+                Mode::AlphaUnwinding => {
+                    (t.j_eff * accel + t.c_eff * m.dq - t.b_b * m.motor[1] - m.tau_act) / t.b_a
+                }
                 // 000 eq. (16) / (20), corrected per 000-3: this joint's own alpha motor.
-                Mode::BetaUnwinding => (t.j_eff * accel + t.c_eff * m.dq - t.b_a * m.motor[0] - m.tau_act) / t.b_b,
+                Mode::BetaUnwinding => {
+                    (t.j_eff * accel + t.c_eff * m.dq - t.b_a * m.motor[0] - m.tau_act) / t.b_b
+                }
             }
         };
         let limited = if leader.is_finite() {
@@ -189,7 +213,11 @@ impl UnwindingLaw {
         } else {
             Self::place(mode, limited, follow)
         };
-        JointCommand { motor, mode, clamped }
+        JointCommand {
+            motor,
+            mode,
+            clamped,
+        }
     }
 
     fn place(mode: Mode, leader: f64, follower: f64) -> [f64; 2] {
@@ -235,8 +263,18 @@ mod tests {
         let model = WormJointModel::new(&table3());
         for (sign, follower) in [(1.0, [0.1, 0.0]), (-1.0, [0.0, -0.1])] {
             let mut l = law(false);
-            let d = JointDemand { q: 0.5 + 2e-4 * sign, dq: 0.02 * sign, ddq: 0.01 * sign, moving: true };
-            let m = JointMeasurement { q: 0.5, dq: 0.018 * sign, tau_act: 6.0 * sign, motor: follower };
+            let d = JointDemand {
+                q: 0.5 + 2e-4 * sign,
+                dq: 0.02 * sign,
+                ddq: 0.01 * sign,
+                moving: true,
+            };
+            let m = JointMeasurement {
+                q: 0.5,
+                dq: 0.018 * sign,
+                tau_act: 6.0 * sign,
+                motor: follower,
+            };
             let c = l.joint(1, sign, &d, &m, 1e-3);
             assert!(!c.clamped, "{c:?}");
             // The follower's torque is what was measured; the leader's is the law's.
@@ -247,7 +285,11 @@ mod tests {
             let e = d.q - m.q;
             let u = 300.0 * e + 30.0 * (d.dq - m.dq) + 1000.0 * e * 1e-3;
             let acc = model_acc(&model, sign, tau, &m);
-            assert!((acc - (d.ddq + u)).abs() < 1e-9, "{sign}: {acc} vs {}", d.ddq + u);
+            assert!(
+                (acc - (d.ddq + u)).abs() < 1e-9,
+                "{sign}: {acc} vs {}",
+                d.ddq + u
+            );
             assert_eq!(c.mode.sign(), sign);
             // The follower is on its constant command in the direction of motion.
             let f = if sign > 0.0 { c.motor[0] } else { c.motor[1] };
@@ -259,8 +301,18 @@ mod tests {
     fn the_leader_never_turns_against_the_motion_and_holds_locked() {
         let mut l = law(false);
         // Far ahead of the reference: the law would want beta to drive the wheel back.
-        let d = JointDemand { q: 0.5, dq: 0.0, ddq: 0.0, moving: true };
-        let m = JointMeasurement { q: 0.51, dq: 0.05, tau_act: 3.0, motor: [0.1, 0.0] };
+        let d = JointDemand {
+            q: 0.5,
+            dq: 0.0,
+            ddq: 0.0,
+            moving: true,
+        };
+        let m = JointMeasurement {
+            q: 0.51,
+            dq: 0.05,
+            tau_act: 3.0,
+            motor: [0.1, 0.0],
+        };
         let c = l.joint(0, 1.0, &d, &m, 1e-3);
         assert!(c.clamped && c.motor[1] == 0.0 && c.motor[0] == 0.1, "{c:?}");
         let hold = JointDemand { moving: false, ..d };
@@ -274,11 +326,31 @@ mod tests {
     #[test]
     fn the_single_worm_law_drives_one_worm_in_the_direction_of_motion() {
         let mut l = law(true);
-        let d = JointDemand { q: 0.5001, dq: 0.02, ddq: 0.0, moving: true };
-        let m = JointMeasurement { q: 0.5, dq: 0.02, tau_act: 5.0, motor: [0.0, 0.0] };
+        let d = JointDemand {
+            q: 0.5001,
+            dq: 0.02,
+            ddq: 0.0,
+            moving: true,
+        };
+        let m = JointMeasurement {
+            q: 0.5,
+            dq: 0.02,
+            tau_act: 5.0,
+            motor: [0.0, 0.0],
+        };
         let c = l.joint(0, 1.0, &d, &m, 1e-3);
         assert!(c.motor[0] > 0.0 && c.motor[1] == 0.0, "{c:?}");
-        let c = l.joint(0, -1.0, &JointDemand { dq: -0.02, ..d }, &JointMeasurement { dq: -0.02, tau_act: -5.0, ..m }, 1e-3);
+        let c = l.joint(
+            0,
+            -1.0,
+            &JointDemand { dq: -0.02, ..d },
+            &JointMeasurement {
+                dq: -0.02,
+                tau_act: -5.0,
+                ..m
+            },
+            1e-3,
+        );
         assert!(c.motor[0] <= 0.0, "{c:?}");
     }
 }

@@ -17,7 +17,7 @@ impl VelocityLaw {
     /// 0 below F_u,min; V_d,max (3 xi^2 - 2 xi^3), xi = (|F_u| - F_u,min)/(F_u,max - F_u,min);
     /// V_d,max above F_u,max (erratum 000-7).
     pub fn speed(&self, f: f64) -> f64 {
-        if !(f >= self.f_min) {
+        if f.is_nan() || f < self.f_min {
             return 0.0;
         }
         if f > self.f_max {

@@ -142,10 +142,16 @@ pub(crate) mod tests {
         let fwd = m.dual_terms(0.1, 1.0);
         assert!((fwd.j_eff - -4.940).abs() < 2e-3, "{}", fwd.j_eff);
         assert!((fwd.c_eff - (0.005 - 1.404)).abs() < 2e-3, "{}", fwd.c_eff);
-        assert!((fwd.b_a - 25.10).abs() < 0.01 && (fwd.b_b - -44.23).abs() < 0.01, "{fwd:?}");
+        assert!(
+            (fwd.b_a - 25.10).abs() < 0.01 && (fwd.b_b - -44.23).abs() < 0.01,
+            "{fwd:?}"
+        );
         let back = m.dual_terms(0.1, -1.0);
         assert!((back.j_eff - -16.411).abs() < 5e-3, "{}", back.j_eff);
-        assert!((back.b_a - -81.24).abs() < 0.02 && (back.b_b - 19.84).abs() < 0.01, "{back:?}");
+        assert!(
+            (back.b_a - -81.24).abs() < 0.02 && (back.b_b - 19.84).abs() < 0.01,
+            "{back:?}"
+        );
         let rest = m.dual_terms(0.0, 1.0);
         assert!((rest.j_eff - -3.515).abs() < 2e-3, "{}", rest.j_eff);
         // Free motion is still damped: (C + C_r) / (J + M_r) > 0.
@@ -158,9 +164,15 @@ pub(crate) mod tests {
     fn the_sign_comes_from_the_mode_never_from_a_zero_speed() {
         let m = WormJointModel::new(&table3());
         let (da, db) = m.deltas(0.0, 1.0);
-        assert!((da - 0.17350).abs() < 1e-4 && (db - -0.10670).abs() < 1e-4, "{da} {db}");
+        assert!(
+            (da - 0.17350).abs() < 1e-4 && (db - -0.10670).abs() < 1e-4,
+            "{da} {db}"
+        );
         let (da, db) = m.deltas(0.0, -1.0);
-        assert!((da - -0.06717).abs() < 1e-4 && (db - 0.21420).abs() < 1e-4, "{da} {db}");
+        assert!(
+            (da - -0.06717).abs() < 1e-4 && (db - 0.21420).abs() < 1e-4,
+            "{da} {db}"
+        );
     }
 
     #[test]
