@@ -7,6 +7,7 @@
 //! very same file the very same way.
 
 mod builtin;
+mod checks;
 mod error;
 mod law_config;
 mod plant_parts;

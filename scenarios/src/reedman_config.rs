@@ -4,6 +4,7 @@
 //! (`[trajectory] kind = "guided_circle"`), and their validation (every message names the
 //! file, the field and what is allowed).
 
+use crate::checks::{invalid, non_negative, positive};
 use crate::error::ScenarioError;
 use arm_model::Elbow;
 use serde::{Deserialize, Serialize};
@@ -240,41 +241,6 @@ pub struct ReedmanConfig {
     pub alpha: UnwindingGains,
     /// Gains of beta-unwinding, eqs. (17) and (21).
     pub beta: UnwindingGains,
-}
-
-fn invalid(file: &str, field: &str, value: impl ToString, allowed: &str) -> ScenarioError {
-    ScenarioError::Invalid {
-        file: file.to_string(),
-        field: field.to_string(),
-        value: value.to_string(),
-        allowed: allowed.to_string(),
-    }
-}
-
-fn positive(file: &str, field: &str, v: f64, unit: &str) -> Result<(), ScenarioError> {
-    if v.is_finite() && v > 0.0 {
-        Ok(())
-    } else {
-        Err(invalid(
-            file,
-            field,
-            v,
-            &format!("must be a finite number > 0 {unit}"),
-        ))
-    }
-}
-
-fn non_negative(file: &str, field: &str, v: f64, unit: &str) -> Result<(), ScenarioError> {
-    if v.is_finite() && v >= 0.0 {
-        Ok(())
-    } else {
-        Err(invalid(
-            file,
-            field,
-            v,
-            &format!("must be a finite number >= 0 {unit}"),
-        ))
-    }
 }
 
 fn each_positive(file: &str, field: &str, v: &[f64], unit: &str) -> Result<(), ScenarioError> {

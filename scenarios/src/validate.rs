@@ -2,6 +2,7 @@
 //! the file, the field and what is allowed; a scenario that loads is safe to start.
 
 use crate::builtin::{builtin_arm, builtin_scenario};
+pub(crate) use crate::checks::invalid;
 use crate::error::ScenarioError;
 use crate::schema::{
     ControllerConfig, LawKind, PlantConfig, Scenario, TimingConfig, TrajectoryConfig,
@@ -13,20 +14,6 @@ use std::path::Path;
 /// toml's messages span several lines (with a source excerpt); a scenario error is one line.
 fn one_line(text: &str) -> String {
     text.split_whitespace().collect::<Vec<_>>().join(" ")
-}
-
-pub(crate) fn invalid(
-    file: &str,
-    field: &str,
-    value: impl ToString,
-    allowed: &str,
-) -> ScenarioError {
-    ScenarioError::Invalid {
-        file: file.to_string(),
-        field: field.to_string(),
-        value: value.to_string(),
-        allowed: allowed.to_string(),
-    }
 }
 
 impl Scenario {

@@ -2,6 +2,7 @@
 //! CT PID/PD, XY steps, Suresh circle, Matsuoka, friction, disturbance, motors, noise), the
 //! law/plant/actuator consistency checks, and the one frame-B-to-A conversion of file angles.
 
+use crate::checks::{invalid, non_negative, positive};
 use crate::error::ScenarioError;
 use crate::law_config::{ActuatorConfig, DisturbanceConfig};
 use crate::plant_parts::AngleFrame;
@@ -11,41 +12,6 @@ use crate::schema::{
 };
 use crate::trajectory_config::MAX_STEP_TARGETS;
 use arm_model::{frame_b_to_a, Vec2};
-
-fn invalid(file: &str, field: &str, value: impl ToString, allowed: &str) -> ScenarioError {
-    ScenarioError::Invalid {
-        file: file.to_string(),
-        field: field.to_string(),
-        value: value.to_string(),
-        allowed: allowed.to_string(),
-    }
-}
-
-fn positive(file: &str, field: &str, v: f64, unit: &str) -> Result<(), ScenarioError> {
-    if v.is_finite() && v > 0.0 {
-        Ok(())
-    } else {
-        Err(invalid(
-            file,
-            field,
-            v,
-            &format!("must be a finite number > 0 {unit}"),
-        ))
-    }
-}
-
-fn non_negative(file: &str, field: &str, v: f64, unit: &str) -> Result<(), ScenarioError> {
-    if v.is_finite() && v >= 0.0 {
-        Ok(())
-    } else {
-        Err(invalid(
-            file,
-            field,
-            v,
-            &format!("must be a finite number >= 0 {unit}"),
-        ))
-    }
-}
 
 fn all_non_negative(file: &str, field: &str, v: &[f64], unit: &str) -> Result<(), ScenarioError> {
     for (i, x) in v.iter().enumerate() {
