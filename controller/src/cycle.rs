@@ -52,6 +52,22 @@ pub struct CycleOutput {
 }
 
 impl CycleOutput {
+    /// The command frame of this cycle: sequence `sequence`, sampled at `sample_ns`, echoing
+    /// the sensor frame it used. The caller sets the publish time (and its sender pid).
+    pub fn command(&self, sequence: u64, sample_ns: u64) -> ipc_types::CommandFrame {
+        let mut cmd = ipc_types::CommandFrame::zeroed();
+        cmd.header.sequence = sequence;
+        cmd.header.sample_time_ns = sample_ns;
+        cmd.header.echo_sequence = self.sensor_sequence;
+        cmd.header.echo_sample_time_ns = self.sensor_sample_ns;
+        cmd.flags = self.flags;
+        cmd.tau = [self.tau[0], self.tau[1]];
+        cmd.mode = self.mode as u32;
+        cmd.motor = self.motor;
+        cmd.pointer = self.pointer;
+        cmd
+    }
+
     /// The telemetry frame of this cycle: everything the cycle decided, at scenario time
     /// `t_s`, cycle `index` released at `release_ns`. The caller adds the timing figures and
     /// the header's sequence and publish time.

@@ -264,23 +264,14 @@ pub fn run_controller_with(
             let out = cycle.step(t_s, read_ns, newest.as_ref(), &mut events);
             // 3. Publish the command.
             sequence += 1;
-            let mut cmd = CommandFrame::zeroed();
-            cmd.header.sequence = sequence;
+            let mut cmd = out.command(sequence, release.woke_ns);
             cmd.header.sender_pid = my_pid;
-            cmd.header.sample_time_ns = release.woke_ns;
-            cmd.header.echo_sequence = out.sensor_sequence;
-            cmd.header.echo_sample_time_ns = out.sensor_sample_ns;
-            cmd.flags = out.flags;
             if inject.rearm && cycles < REARM_CYCLES && out.flags & command_flags::ENABLE != 0 {
                 cmd.flags |= command_flags::REARM;
             }
-            cmd.tau = [out.tau[0], out.tau[1]];
             if inject.nan_command_after_cycles.is_some_and(|n| cycles >= n) {
                 cmd.tau[0] = f64::NAN;
             }
-            cmd.mode = out.mode as u32;
-            cmd.motor = out.motor;
-            cmd.pointer = out.pointer;
             cmd.header.publish_time_ns = clock.now_ns();
             let _ = commands.send_copy(cmd);
             if let Some(t) = sensor_trigger.as_ref() {

@@ -186,6 +186,11 @@ pub fn run(req: &RunRequest) -> Result<RunOutcome, ToolError> {
         std::thread::sleep(Duration::from_millis(5));
     };
     if plant_status.is_none() {
+        if !ctl_status.is_some_and(|s| s.success()) {
+            // The controller died or failed: let the plant's own watchdog brake and record it
+            // (command timeout, 10 ms by default) before it is asked to stop.
+            std::thread::sleep(Duration::from_millis(100));
+        }
         signal(&plant, libc::SIGTERM);
         plant_status = reap(&mut plant, Duration::from_secs(5));
     }

@@ -102,17 +102,8 @@ pub fn run(scenario: &Scenario) -> Result<RunResult, ToolError> {
         let t = k as f64 * period_ns as f64 * 1e-9;
         let out = cycle.step(t, release_ns, Some(&frame), &mut events);
         command_sequence += 1;
-        let mut cmd = CommandFrame::zeroed();
-        cmd.header.sequence = command_sequence;
-        cmd.header.sample_time_ns = release_ns;
+        let mut cmd = out.command(command_sequence, release_ns);
         cmd.header.publish_time_ns = release_ns;
-        cmd.header.echo_sequence = out.sensor_sequence;
-        cmd.header.echo_sample_time_ns = out.sensor_sample_ns;
-        cmd.flags = out.flags;
-        cmd.tau = [out.tau[0], out.tau[1]];
-        cmd.mode = out.mode as u32;
-        cmd.motor = out.motor;
-        cmd.pointer = out.pointer;
         pending = Some(cmd);
 
         let truth = hw.arm().truth();
