@@ -128,7 +128,7 @@ impl ControllerCycle {
             trajectory: Trajectory::from_config(&s.trajectory),
             actuator: Actuator::new(&s.controller.actuator),
             estimator: VelocityEstimator::new(&s.controller.velocity),
-            watchdog: Watchdog::new(&watchdog_config(&s.safety)),
+            watchdog: Watchdog::new(&watchdog_config(&s.safety, s.timing.period_ns())),
             period_s: s.timing.period_ns() as f64 * 1e-9,
             ref_time_s: 0.0,
             last_t_s: None,
@@ -495,9 +495,9 @@ fn at_rest(r: Reference) -> Reference {
 }
 
 /// The watchdog a scenario's `[safety]` table describes.
-pub fn watchdog_config(s: &scenarios::SafetyConfig) -> WatchdogConfig {
+pub fn watchdog_config(s: &scenarios::SafetyConfig, period_ns: u64) -> WatchdogConfig {
     WatchdogConfig {
-        sensor_stale_cycles: s.sensor_stale_cycles,
+        sensor_stale_cycles: s.sensor_stale_cycles_at(period_ns),
         invalid_frame_limit: s.invalid_frame_limit,
         deadline: DeadlinePolicy {
             max_consecutive: s.deadline.max_consecutive,

@@ -10,6 +10,10 @@
 //! ```
 //! A latched brake (stale or invalid commands) never clears by itself: only a valid command
 //! with a new sequence number carrying `REARM` does.
+//!
+//! The timeout counts the drive's own running time: while the driver loop itself was stopped
+//! (releases it had to skip, say a hypervisor pausing the whole VM) it cannot tell whether the
+//! controller was silent, so that time is excused ([`CommandGuard::excuse_own_stall`]).
 
 use crate::hardware::Actuation;
 use armloop_rt::{Event, EventLog};
@@ -54,6 +58,7 @@ pub struct CommandGuard {
     state: DriveState,
     latest: Option<Actuation>,
     last_fresh_ns: u64,
+    excused_ns: u64,
     last_sequence: u64,
     consecutive_invalid: u32,
     /// Valid commands accepted.
@@ -78,6 +83,7 @@ impl CommandGuard {
             state: DriveState::WaitingForCommand,
             latest: None,
             last_fresh_ns: 0,
+            excused_ns: 0,
             last_sequence: 0,
             consecutive_invalid: 0,
             accepted: 0,
@@ -136,6 +142,7 @@ impl CommandGuard {
         }
         self.last_sequence = seq;
         self.last_fresh_ns = now_ns;
+        self.excused_ns = 0;
         self.accepted += 1;
         let mode = CommandMode::from_raw(frame.mode).unwrap_or(CommandMode::JointTorque);
         let actuation = Actuation {
@@ -203,18 +210,29 @@ impl CommandGuard {
         }
     }
 
+    /// The driver loop itself did not run for `stalled_ns` (the releases it skipped): that
+    /// time does not count against the controller's command timeout.
+    pub fn excuse_own_stall(&mut self, stalled_ns: u64) {
+        self.excused_ns = self.excused_ns.saturating_add(stalled_ns);
+    }
+
+    /// Time without a fresh command at `now_ns`, less the drive's own excused stalls.
+    fn silent_ns(&self, now_ns: u64) -> u64 {
+        now_ns
+            .saturating_sub(self.last_fresh_ns)
+            .saturating_sub(self.excused_ns)
+    }
+
     /// Decides this tick's action at `now_ns`, after all received commands were taken.
     pub fn decide(&mut self, now_ns: u64, events: &mut EventLog) -> Decision {
-        if self.state == DriveState::Running
-            && now_ns.saturating_sub(self.last_fresh_ns) > self.timeout_ns
-        {
+        if self.state == DriveState::Running && self.silent_ns(now_ns) > self.timeout_ns {
             self.state = DriveState::Braked(BrakeCause::CommandStale);
             events.push(Event {
                 t_ns: now_ns,
                 source: SOURCE,
                 kind: "command_stale",
-                reason: "no fresh command within the command timeout (ns since last)",
-                value: now_ns.saturating_sub(self.last_fresh_ns) as f64,
+                reason: "no fresh command within the command timeout (ns of the drive's own running time since the last)",
+                value: self.silent_ns(now_ns) as f64,
             });
         }
         match (self.state, self.latest) {
@@ -269,6 +287,24 @@ mod tests {
         );
         assert!(matches!(g.decide(5 * MS, &mut ev), Decision::Apply(_)));
         assert_eq!(ev.events().last().map(|e| e.kind), Some("rearmed"));
+    }
+
+    #[test]
+    fn the_drives_own_stall_does_not_count_against_the_controller() {
+        let (mut g, mut ev) = (CommandGuard::new(3 * MS, 3), log());
+        g.on_command(&cmd(1, command_flags::ENABLE), 0, &mut ev);
+        // The whole VM paused for 50 ms: the driver loop skipped 50 releases.
+        g.excuse_own_stall(50 * MS);
+        assert!(matches!(g.decide(52 * MS, &mut ev), Decision::Apply(_)));
+        // Its own running time since the last command passes the timeout: brake.
+        assert_eq!(g.decide(53 * MS + 1, &mut ev), Decision::Brake);
+        assert_eq!(ev.events()[0].kind, "command_stale");
+        // A fresh command resets the excuse: the next timeout is counted from it.
+        let (mut g, mut ev) = (CommandGuard::new(3 * MS, 3), log());
+        g.on_command(&cmd(1, command_flags::ENABLE), 0, &mut ev);
+        g.excuse_own_stall(50 * MS);
+        g.on_command(&cmd(2, command_flags::ENABLE), 51 * MS, &mut ev);
+        assert_eq!(g.decide(54 * MS + 1, &mut ev), Decision::Brake);
     }
 
     #[test]

@@ -195,6 +195,7 @@ pub fn run_driver_with<H: Hardware>(
         };
         ticks += 1;
         tick_latency.record_ns(release.wakeup_latency_ns());
+        guard.excuse_own_stall(release.skipped.saturating_mul(cfg.period_ns));
 
         if let Some(wait) = command_wait.as_ref() {
             // Forget wake-ups of commands already taken, so the wait below waits for this one.
@@ -308,5 +309,6 @@ pub fn run_driver_with<H: Hardware>(
         end_reason: end_reason.to_string(),
         trigger: trigger.to_string(),
         timing_log_dropped: timing_dropped,
+        command_timeout_ns: cfg.command_timeout_ns,
     })
 }

@@ -39,4 +39,7 @@ pub struct DriverReport {
     /// Tick samples that found the interval-log ring full (missing from the `.hlog` files).
     #[serde(default)]
     pub timing_log_dropped: u64,
+    /// The command timeout this run used (ns): no fresh command for this long brakes.
+    #[serde(default)]
+    pub command_timeout_ns: u64,
 }

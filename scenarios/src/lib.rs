@@ -33,7 +33,7 @@ pub use reedman_config::{
     DualWormSensorConfig, GuidedCircleConfig, OperatorConfig, PushRule, ReedmanConfig,
     UnwindingGains, WormJointTable, WormMotorConfig,
 };
-pub use safety_config::{DeadlineConfig, HandleConfig, LimitsConfig};
+pub use safety_config::{DeadlineConfig, HandleConfig, LimitsConfig, DEFAULT_SENSOR_STALE_NS};
 pub use schema::{
     ControllerConfig, LawKind, Method1Config, PlantConfig, PlantModel, RtSection, SafetyConfig,
     Scenario, TimingConfig, TrajectoryConfig, TriggerMode, VelocityEstimatorConfig,

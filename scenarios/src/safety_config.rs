@@ -8,11 +8,12 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SafetyConfig {
-    /// Cycles without a new sensor sequence number before `sensor_stale` latches. The default
-    /// (20 at 1 kHz = 20 ms) rides out this machine's 3-6 ms hypervisor stalls of the plant
-    /// (MACHINE-NOTES.md); a plant that dies is seen at once (its process is watched).
-    #[serde(default = "default_stale_cycles")]
-    pub sensor_stale_cycles: u32,
+    /// Cycles without a new sensor sequence number before `sensor_stale` latches. Absent:
+    /// [`DEFAULT_SENSOR_STALE_NS`] worth of cycles (at least 3), see
+    /// [`SafetyConfig::sensor_stale_cycles_at`]. A plant that dies is seen at once (its
+    /// process is watched); this catches one that is alive but silent.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sensor_stale_cycles: Option<u32>,
     /// Invalid sensor frames in a row before `invalid_frame` latches.
     #[serde(default = "default_invalid_limit")]
     pub invalid_frame_limit: u32,
@@ -47,8 +48,9 @@ pub struct DeadlineConfig {
     /// keep up).
     #[serde(default = "default_consecutive")]
     pub max_consecutive: u32,
-    /// More misses than this within the window latch (default 50, i.e. 5 %: this host misses
-    /// 0.1-1 % of 1 kHz deadlines under load, MACHINE-NOTES.md).
+    /// More misses than this within the window latch (default 100, i.e. 10 %: this host misses
+    /// 0.1-1 % of 1 kHz deadlines under load (MACHINE-NOTES.md), but a fresh VM missed 51 of
+    /// its first 661 cycles in CI while its tracking stayed at 0.73 mm RMS).
     #[serde(default = "default_in_window")]
     pub max_in_window: u32,
     /// The window, in cycles (default 1000; at most 4096).
@@ -93,9 +95,12 @@ pub struct HandleConfig {
     pub f_u_alarm: f64,
 }
 
-fn default_stale_cycles() -> u32 {
-    20
-}
+/// How long the sensor stream may pause before `sensor_stale` latches when
+/// `sensor_stale_cycles` is absent: 100 ms, the same as the plant's default command timeout
+/// and for the same reason (this host's hypervisor stalls a vCPU for up to 90 ms on bad
+/// minutes, see `scenarios::MIN_DEFAULT_COMMAND_TIMEOUT_NS`).
+pub const DEFAULT_SENSOR_STALE_NS: u64 = 100_000_000;
+
 fn default_invalid_limit() -> u32 {
     3
 }
@@ -103,7 +108,7 @@ fn default_consecutive() -> u32 {
     10
 }
 fn default_in_window() -> u32 {
-    50
+    100
 }
 fn default_window() -> u32 {
     1000
@@ -112,7 +117,7 @@ fn default_window() -> u32 {
 impl Default for SafetyConfig {
     fn default() -> Self {
         Self {
-            sensor_stale_cycles: default_stale_cycles(),
+            sensor_stale_cycles: None,
             invalid_frame_limit: default_invalid_limit(),
             deadline: DeadlineConfig::default(),
             limits: LimitsConfig::default(),
@@ -127,15 +132,26 @@ fn pair_ok(v: Option<[f64; 2]>, positive: bool) -> bool {
 }
 
 impl SafetyConfig {
+    /// `sensor_stale_cycles` for a loop period of `period_ns`: as given, or
+    /// [`DEFAULT_SENSOR_STALE_NS`] worth of cycles (at least 3).
+    pub fn sensor_stale_cycles_at(&self, period_ns: u64) -> u32 {
+        self.sensor_stale_cycles.unwrap_or_else(|| {
+            let cycles = DEFAULT_SENSOR_STALE_NS.div_ceil(period_ns.max(1)).max(3);
+            u32::try_from(cycles).unwrap_or(u32::MAX)
+        })
+    }
+
     /// Checks every value.
     pub fn validate(&self, file: &str) -> Result<(), ScenarioError> {
-        if !(1..=100_000).contains(&self.sensor_stale_cycles) {
-            return Err(invalid(
-                file,
-                "safety.sensor_stale_cycles",
-                self.sensor_stale_cycles,
-                "must be 1..=100000 cycles",
-            ));
+        if let Some(n) = self.sensor_stale_cycles {
+            if !(1..=100_000).contains(&n) {
+                return Err(invalid(
+                    file,
+                    "safety.sensor_stale_cycles",
+                    n,
+                    "must be 1..=100000 cycles",
+                ));
+            }
         }
         if !(1..=100_000).contains(&self.invalid_frame_limit) {
             return Err(invalid(

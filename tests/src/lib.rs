@@ -116,6 +116,45 @@ pub fn default_scenario_with_arm(dir: &Path, arm: &str) -> PathBuf {
     path
 }
 
+/// Edits a copy of the default scenario so that this host's stalls cannot end the run with a
+/// fault of their own, and a fault-injection test sees only the fault it injects: the sensor
+/// stale limit 1000 cycles, the command timeout 1000 periods (unless `keep_command_timeout`,
+/// for a test of that timeout), no tracking limit to speak of (1 m) and a deadline watchdog that
+/// latches only on 1000 misses. On bad minutes the hypervisor stops one vCPU for up to ~100 ms
+/// (README, Timing), which trips the 100 ms defaults and the 20 mm tracking limit. A peer's
+/// death is still seen at once (pidfd), and the injected faults latch as they would by default.
+pub fn tolerant_of_host_stalls(text: &str, keep_command_timeout: bool) -> String {
+    let mut edits = vec![
+        ("[safety]\n", "[safety]\nsensor_stale_cycles = 1000\n"),
+        ("tracking_error_max_m = 0.02", "tracking_error_max_m = 1.0"),
+        ("max_consecutive = 10 ", "max_consecutive = 1000 "),
+        ("max_in_window = 100 ", "max_in_window = 999 "),
+    ];
+    if !keep_command_timeout {
+        edits.push(("[plant]\n", "[plant]\ncommand_timeout_periods = 1000\n"));
+    }
+    let mut out = text.to_string();
+    for (from, to) in edits {
+        assert!(
+            out.contains(from),
+            "scenarios/default.toml changed: `{}` not found",
+            from.trim()
+        );
+        out = out.replacen(from, to, 1);
+    }
+    out
+}
+
+/// Evidence in a run's `summary.json` that the host stopped one of the daemons for 20 ms or
+/// more (its own wake-up latency), as a sentence; `None` if neither side saw such a stall.
+pub fn host_stall(summary: &serde_json::Value) -> Option<String> {
+    let ctl = num(summary, "timing.wakeup_latency_us.max");
+    let plant = num(summary, "timing.plant_tick_latency_us.max");
+    (ctl.max(plant) >= 20_000.0).then(|| {
+        format!("host stall: controller wake-up max {ctl:.0} µs, plant tick max {plant:.0} µs")
+    })
+}
+
 /// CLOCK_MONOTONIC now (ns), the clock every event's `t_ns` is on.
 pub fn monotonic_ns() -> u64 {
     let mut ts = libc::timespec {

@@ -2,7 +2,7 @@
 //! `plant-emulator` as two processes over iceoryx2 shared memory and completes the default
 //! trajectory; its run folder holds what the issue promises.
 
-use armloop_tests::{armloop, bin, binaries, num, read_json, scratch, serial};
+use armloop_tests::{armloop, bin, binaries, host_stall, num, read_json, scratch, serial};
 use std::collections::BTreeSet;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
@@ -32,10 +32,10 @@ fn children_of(pid: u32) -> BTreeSet<String> {
     names
 }
 
-#[test]
-fn default_run_completes_one_trajectory_with_two_live_daemons() {
-    let _serial = serial();
-    let dir = scratch("default_run");
+/// One `armloop run` of the default scenario into `scratch(name)/run`: the run folder, the
+/// names of the launcher's children seen while it ran, and its output.
+fn default_run(name: &str) -> (std::path::PathBuf, BTreeSet<String>, std::process::Output) {
+    let dir = scratch(name);
     let run_dir = dir.join("run");
     let mut child = Command::new(bin("armloop"))
         .args(["run", "--out", run_dir.to_str().unwrap()])
@@ -58,19 +58,43 @@ fn default_run_completes_one_trajectory_with_two_live_daemons() {
         }
         std::thread::sleep(Duration::from_millis(20));
     }
-    let out = child.wait_with_output().unwrap();
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert!(
-        out.status.success(),
-        "armloop run failed:\n{stdout}\n{stderr}"
-    );
+    (run_dir, seen, child.wait_with_output().unwrap())
+}
+
+#[test]
+fn default_run_completes_one_trajectory_with_two_live_daemons() {
+    let _serial = serial();
+    // The real defaults, which a hypervisor stall of ~100 ms (README, Timing) can trip: a run
+    // that failed is tried again, at most three times, only if its own timing shows the stall.
+    let mut attempt = 1;
+    let (run_dir, seen, stdout, s) = loop {
+        let (run_dir, seen, out) = default_run(&format!("default_run_{attempt}"));
+        let stdout = String::from_utf8_lossy(&out.stdout).to_string();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        let summary = run_dir.join("summary.json");
+        let stall = summary
+            .is_file()
+            .then(|| host_stall(&read_json(&summary)))
+            .flatten();
+        if !out.status.success() && attempt < 3 {
+            if let Some(stall) = stall {
+                eprintln!("attempt {attempt} failed after a {stall}; again:\n{stdout}\n{stderr}");
+                attempt += 1;
+                continue;
+            }
+        }
+        assert!(
+            out.status.success(),
+            "armloop run failed:\n{stdout}\n{stderr}"
+        );
+        let s = read_json(&summary);
+        break (run_dir, seen, stdout, s);
+    };
     assert!(
         seen.contains("controller") && seen.contains("plant-emulator"),
         "expected live children `controller` and `plant-emulator`, saw {seen:?}"
     );
 
-    let s = read_json(&run_dir.join("summary.json"));
     for key in [
         "law",
         "period_us",

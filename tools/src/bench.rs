@@ -375,15 +375,10 @@ pub fn bench_scenario(
     if one_core {
         s.rt.plant.cpu = s.rt.controller.cpu;
     }
-    // ASSUMPTION (bench): the stale limit is 20 ms whatever the period, so that this host's
-    // 3-6 ms hypervisor stalls (MACHINE-NOTES.md) do not latch `sensor_stale` at 10 kHz.
-    let stale = 20_000u64.div_ceil(req.period_us).max(20);
-    s.safety.sensor_stale_cycles = u32::try_from(stale).unwrap_or(u32::MAX);
-    // ASSUMPTION (bench): the plant's command timeout is 50 ms whatever the period: this host
-    // has stalled both vCPUs for 10-12 ms at once (seen in a 1 kHz sensor run), which would
-    // brake the plant and end a measurement early; the bench measures latency, not faults.
-    let timeout = 50_000u64.div_ceil(req.period_us).clamp(3, 1000);
-    s.plant.command_timeout_periods = Some(u32::try_from(timeout).unwrap_or(1000));
+    // The time-based defaults (100 ms of sensor silence, 100 ms command timeout) at every
+    // rate, so that this host's hypervisor stalls do not end a measurement early.
+    s.safety.sensor_stale_cycles = None;
+    s.plant.command_timeout_periods = None;
     // ASSUMPTION (bench): the deadline watchdog counts but never latches, so a burst of misses
     // (a host stall at 10 kHz) is measured and reported instead of ending the run.
     s.safety.deadline.window_cycles = 4096;
@@ -406,7 +401,7 @@ fn run_armloop(
         reason: e.to_string(),
     })?;
     let text = format!(
-        "# armloop bench scenario: the default scenario at {} µs, {} trigger{}, {} s, FIFO {}.\n# ASSUMPTION (bench): sensor_stale_cycles = 20 ms of cycles, command timeout 50 ms (this host's hypervisor stalls);\n# the deadline watchdog counts misses but does not latch (the bench reports them).\n{}",
+        "# armloop bench scenario: the default scenario at {} µs, {} trigger{}, {} s, FIFO {}.\n# Sensor stale limit and command timeout: the 100 ms defaults (this host's hypervisor stalls);\n# the deadline watchdog counts misses but does not latch (the bench reports them).\n{}",
         req.period_us,
         trigger.as_str(),
         if one_core { ", plant on the controller's CPU" } else { "" },
@@ -812,7 +807,8 @@ mod tests {
             assert_eq!(s.rt.plant.cpu, s.rt.controller.cpu);
             assert_eq!(s.timing.period_us, period_us);
             assert_eq!(s.timing.trigger, TriggerMode::Sensor);
-            assert!(u64::from(s.safety.sensor_stale_cycles) * period_us >= 20_000);
+            let stale = s.safety.sensor_stale_cycles_at(s.timing.period_ns());
+            assert!(u64::from(stale) * period_us >= 100_000);
         }
     }
 }
