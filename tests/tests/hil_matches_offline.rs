@@ -1,7 +1,7 @@
 //! The same scenario run through the real daemons (controller and plant-emulator as separate
 //! processes over iceoryx2, `tools::launcher::run`) and offline (`armloop simulate`'s
-//! lockstep) gives tracking standard deviations within 10 % of each other: an offline result
-//! and a HIL result differ only by timing.
+//! lockstep) gives tracking standard deviations within 10 % of each other (median of three HIL
+//! runs): an offline result and a HIL result differ only by timing.
 //!
 //! The daemons are built and found by `armloop_tests::binaries()`. The run uses the arm name
 //! `h3hil`, never `arm0`.
@@ -36,10 +36,17 @@ fn hil_and_offline_tracking_std_agree_within_10_percent() {
     tools::simulate::simulate_into(&s, "test", &offline).unwrap();
     let (ox, oy, on) = stds(&offline);
 
-    // A run the controller's deadline watchdog cut short (a host stall, MACHINE-NOTES.md) says
-    // nothing about tracking: try again, at most three times.
+    // One HIL run differs from the offline one by what the host did to its timing: each
+    // hypervisor stall (skipped releases, a command that missed its tick) adds a transient, so
+    // single runs scatter by several % (y std +6.7, -2.6, +6.8 % in three runs here, +12 % in
+    // one CI run). Compare the median of three complete runs. A run the controller's deadline
+    // watchdog cut short (a host stall) says nothing about tracking: try again, at most 5 runs.
+    let (mut xs, mut ys) = (Vec::new(), Vec::new());
     let mut last = String::new();
-    for attempt in 1..=3 {
+    for attempt in 1..=5 {
+        if xs.len() == 3 {
+            break;
+        }
         let dir = base.join(format!("hil-{attempt}"));
         let outcome = tools::launcher::run(&tools::launcher::RunRequest {
             scenario: Some(input.clone()),
@@ -62,17 +69,30 @@ fn hil_and_offline_tracking_std_agree_within_10_percent() {
             hn + 20 >= on,
             "the HIL run covered {hn} cycles of the ellipse, offline {on}"
         );
-        eprintln!("offline std ({ox:.6}, {oy:.6}) m, HIL std ({hx:.6}, {hy:.6}) m");
-        assert!(
-            (hx - ox).abs() <= 0.10 * ox,
-            "x std: HIL {hx} vs offline {ox}"
-        );
-        assert!(
-            (hy - oy).abs() <= 0.10 * oy,
-            "y std: HIL {hy} vs offline {oy}"
-        );
-        std::fs::remove_dir_all(&base).ok();
-        return;
+        eprintln!("HIL run {attempt}: std ({hx:.6}, {hy:.6}) m");
+        xs.push(hx);
+        ys.push(hy);
     }
-    panic!("no complete HIL run in three attempts; last: {last}");
+    assert_eq!(
+        xs.len(),
+        3,
+        "no three complete HIL runs in five; last: {last}"
+    );
+    let (hx, hy) = (median(&mut xs), median(&mut ys));
+    eprintln!("offline std ({ox:.6}, {oy:.6}) m, median HIL std ({hx:.6}, {hy:.6}) m");
+    assert!(
+        (hx - ox).abs() <= 0.10 * ox,
+        "x std: median HIL {hx} vs offline {ox}"
+    );
+    assert!(
+        (hy - oy).abs() <= 0.10 * oy,
+        "y std: median HIL {hy} vs offline {oy}"
+    );
+    std::fs::remove_dir_all(&base).ok();
+}
+
+/// The median of three or more values.
+fn median(v: &mut [f64]) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
 }
