@@ -370,18 +370,13 @@ pub fn bench_scenario(
     s.timing.duration_s = Some(req.duration_s as f64);
     s.timing.deadline_budget_us = None;
     s.timing.trigger = trigger;
-    // The side that starts each exchange gets the higher priority, as the ping of the raw
-    // ping-pong does: the controller in timer mode, the plant (the clock master) in sensor mode.
-    // On a shared core the reply then preempts the responder at once, so the round trip does not
-    // include the responder's work after its reply (the controller's telemetry and logging),
-    // and an I/O thread above the control thread is how drives and bus masters are set up.
-    let (first, second) = (req.priority, req.priority.saturating_sub(1).max(1));
-    let (ctl_priority, plant_priority) = match trigger {
-        TriggerMode::Timer => (first, second),
-        TriggerMode::Sensor => (second, first),
-    };
-    s.rt.controller.fifo_priority = Some(ctl_priority);
-    s.rt.plant.fifo_priority = Some(plant_priority);
+    // The controller one above the plant in every mode. Giving the plant (the initiator in
+    // sensor mode) the higher priority, as the raw ping-pong's ping has, was measured at commit
+    // a238594 (`armloop bench --runs 3`): the one-core round trip p99 stayed where it was (67.6
+    // µs, 64.9 before) and the controller's execution p99 grew from 11.5 to 41.7 µs, because
+    // the plant then preempts it after each command.
+    s.rt.controller.fifo_priority = Some(req.priority);
+    s.rt.plant.fifo_priority = Some(req.priority.saturating_sub(1).max(1));
     if one_core {
         s.rt.plant.cpu = s.rt.controller.cpu;
     }
