@@ -47,6 +47,10 @@ pub struct SafetySummary {
     pub events_dropped: u64,
     /// The latched fault, if the run ended on one.
     pub fault: Option<String>,
+    /// Cycles without a new sensor frame that latch `sensor_stale` in this run (the
+    /// scenario's value, or the 100 ms default at its rate).
+    #[serde(default)]
+    pub sensor_stale_cycles: u32,
 }
 
 /// The whole controller report.

@@ -386,6 +386,7 @@ pub fn run_controller_with(
             events: events.records(),
             events_dropped: events.dropped(),
             fault: cycle.fault().map(str::to_string),
+            sensor_stale_cycles: scenario.safety.sensor_stale_cycles_at(period_ns),
         },
     })
 }

@@ -40,8 +40,8 @@ fn hil_and_offline_tracking_std_agree_within_10_percent() {
     // hypervisor stall (skipped releases, a command that missed its tick) adds a transient, so
     // single runs scatter by several % (y std +6.7, -2.6, +6.8 % in three runs here, +12 % in
     // one CI run). Compare the median of three complete runs. A run the controller's deadline
-    // watchdog cut short, or that skipped more than 20 releases (a host stall), says nothing
-    // about tracking: try again, at most 5 runs.
+    // watchdog cut short, or that skipped more than 5 % of its releases (host stalls; 30-130 of
+    // 6283 are common on bad minutes), says nothing about tracking: try again, at most 5 runs.
     let (mut xs, mut ys) = (Vec::new(), Vec::new());
     let mut last = String::new();
     for attempt in 1..=5 {
@@ -66,13 +66,14 @@ fn hil_and_offline_tracking_std_agree_within_10_percent() {
             continue;
         }
         let (hx, hy, hn) = stds(&dir);
-        if hn + 20 < on {
-            // More than 20 releases skipped: a host stall of 20 ms or more (README, Timing).
+        if hn * 100 < on * 95 {
+            // More than 5 % of the releases skipped: the host stopped the loop for over 300 ms
+            // in all (README, Timing); that is not the same experiment any more.
             last = format!("attempt {attempt}: covered {hn} cycles of the ellipse, offline {on}");
             eprintln!("{last}");
             continue;
         }
-        eprintln!("HIL run {attempt}: std ({hx:.6}, {hy:.6}) m");
+        eprintln!("HIL run {attempt}: std ({hx:.6}, {hy:.6}) m over {hn} of {on} cycles");
         xs.push(hx);
         ys.push(hy);
     }

@@ -288,6 +288,7 @@ pub fn run_lockstep(
             events: all_events,
             events_dropped: events.dropped() + plant_events.dropped(),
             fault: cycle.fault().map(str::to_string),
+            sensor_stale_cycles: scenario.safety.sensor_stale_cycles_at(period_ns),
         },
     })
 }
