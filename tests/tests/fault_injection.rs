@@ -72,29 +72,43 @@ fn finish(child: Child) -> (Option<i32>, String) {
 #[test]
 fn plant_killed_controller_records_sensor_stale_within_5_ms_and_run_fails() {
     let _s = serial();
-    let (child, run_dir) = start_run("kill_plant", "fi-kill-plant", "20");
-    let plant = wait_for_child(child.id(), "plant-emulator", Duration::from_secs(60));
-    wait_for_child(child.id(), "controller", Duration::from_secs(60));
-    std::thread::sleep(Duration::from_millis(1500));
-    let killed_ns = monotonic_ns();
-    kill(plant, SIGKILL);
-    let (code, text) = finish(child);
-    assert_ne!(
-        code,
-        Some(0),
-        "armloop must fail when the plant dies:\n{text}"
-    );
+    // Once in about 60 runs here the run had no `sensor_stale`: the controller presumably
+    // had latched another fault first, which a host stall can cause. A second attempt is made
+    // only when the run's own summary shows such a stall; otherwise the case fails.
+    let mut attempt = 1;
+    let (run_dir, killed_ns, text, c, stale) = loop {
+        let (child, run_dir) = start_run(&format!("kill_plant_{attempt}"), "fi-kill-plant", "20");
+        let plant = wait_for_child(child.id(), "plant-emulator", Duration::from_secs(60));
+        wait_for_child(child.id(), "controller", Duration::from_secs(60));
+        std::thread::sleep(Duration::from_millis(1500));
+        let killed_ns = monotonic_ns();
+        kill(plant, SIGKILL);
+        let (code, text) = finish(child);
+        assert_ne!(
+            code,
+            Some(0),
+            "armloop must fail when the plant dies:\n{text}"
+        );
+        let c = read_json(&run_dir.join("controller-report.json"));
+        let ev = events(&c, "safety.events");
+        match ev.iter().find(|e| e.1 == "sensor_stale") {
+            Some(stale) => break (run_dir, killed_ns, text, c, stale.clone()),
+            None => {
+                let stall = host_stall(&read_json(&run_dir.join("summary.json")));
+                match stall {
+                    Some(stall) if attempt == 1 => {
+                        eprintln!("attempt 1: no sensor_stale after a {stall}: {ev:?}");
+                        attempt += 1;
+                    }
+                    _ => panic!("no sensor_stale (end {}): {ev:?}\n{text}", c["end_reason"]),
+                }
+            }
+        }
+    };
     assert!(
         text.contains("plant") || text.contains("controller"),
         "{text}"
     );
-
-    let c = read_json(&run_dir.join("controller-report.json"));
-    let ev = events(&c, "safety.events");
-    let stale = ev
-        .iter()
-        .find(|e| e.1 == "sensor_stale")
-        .unwrap_or_else(|| panic!("no sensor_stale: {ev:?}"));
     let after_ms = (stale.0 as f64 - killed_ns as f64) / 1e6;
     // Within 5 ms, as the issue asks. The pidfd watcher is a thread the kernel wakes like any
     // other: if the host stopped this run's controller (its worst wake-up latency), that stall

@@ -188,7 +188,7 @@ pub fn run(req: &RunRequest) -> Result<RunOutcome, ToolError> {
     if plant_status.is_none() {
         if !ctl_status.is_some_and(|s| s.success()) {
             // The controller died or failed: let the plant's own watchdog brake and record it
-            // (command timeout, 10 ms by default) before it is asked to stop.
+            // (its pidfd sees the controller exit at once) before it is asked to stop.
             std::thread::sleep(Duration::from_millis(100));
         }
         signal(&plant, libc::SIGTERM);
