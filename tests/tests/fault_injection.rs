@@ -223,10 +223,12 @@ fn controller_frozen_plant_brakes_and_motion_does_not_resume_after_sigcont() {
     // The timeout runs from the last command (at most one period before SIGSTOP) and is
     // checked on the plant's ticks, which may themselves wake late.
     // + 2 periods: the last command may have arrived a period before the stop, and the stale
-    // tick is the first one past the timeout.
+    // tick is the first one past the timeout. + the releases the plant skipped itself (at
+    // most, over the whole run): its own stalls do not count against the controller.
     let bound_ms = num(&p, "driver.command_timeout_ns") / 1e6
         + 2.0
-        + num(&p, "driver.tick_latency_us.max") / 1e3;
+        + num(&p, "driver.tick_latency_us.max") / 1e3
+        + num(&p, "driver.skipped_releases"); // 1 ms periods
     assert!(
         after_ms >= 0.0 && after_ms <= bound_ms,
         "command_stale {after_ms:.3} ms after SIGSTOP (bound {bound_ms:.3} ms)"
