@@ -1,13 +1,16 @@
 //! The same scenario run through the real daemons (controller and plant-emulator as separate
 //! processes over iceoryx2, `tools::launcher::run`) and offline (`armloop simulate`'s
-//! lockstep) gives tracking standard deviations within 10 % of each other (median of three HIL
-//! runs): an offline result and a HIL result differ only by timing.
+//! lockstep) gives tracking standard deviations within 10 % of each other (median of five HIL
+//! runs): an offline result and a HIL result differ only by timing and noise realization.
 //!
 //! The daemons are built and found by `armloop_tests::binaries()`. The run uses the arm name
 //! `h3hil`, never `arm0`.
 
 use scenarios::Scenario;
 use tools::reproduce::rows::{self, mean_std, window};
+
+/// Complete HIL runs whose median is compared with the offline run.
+const RUNS: usize = 5;
 
 /// (x_std, y_std) of the tip error over the ellipse (after the 1 s hold), m.
 fn stds(dir: &std::path::Path) -> (f64, f64, usize) {
@@ -36,16 +39,18 @@ fn hil_and_offline_tracking_std_agree_within_10_percent() {
     tools::simulate::simulate_into(&s, "test", &offline).unwrap();
     let (ox, oy, on) = stds(&offline);
 
-    // One HIL run differs from the offline one by what the host did to its timing: each
-    // hypervisor stall (skipped releases, a command that missed its tick) adds a transient, so
-    // single runs scatter by several % (y std +6.7, -2.6, +6.8 % in three runs here, +12 % in
-    // one CI run). Compare the median of three complete runs. A run the controller's deadline
-    // watchdog cut short, or that skipped more than 5 % of its releases (host stalls; 30-130 of
-    // 6283 are common on bad minutes), says nothing about tracking: try again, at most 5 runs.
+    // A single HIL run differs from the offline one by its noise realization (the plant's
+    // seeded stream has run for however many ticks it served before the controller came; the
+    // offline run with seeds 1-6 instead of 2002 alone moves y std by -6.6 ... +1.7 %) and by
+    // what the host did to its timing (a stall's skipped releases add a transient): single runs
+    // scattered by -12.7 ... +6.8 % in y here, +12 % in one CI run. Compare the median of five
+    // complete runs. A run the controller's deadline watchdog cut short, or that skipped more
+    // than 5 % of its releases (host stalls; 30-130 of 6283 are common on bad minutes), says
+    // nothing about tracking: try again, at most 7 runs.
     let (mut xs, mut ys) = (Vec::new(), Vec::new());
     let mut last = String::new();
-    for attempt in 1..=5 {
-        if xs.len() == 3 {
+    for attempt in 1..=7 {
+        if xs.len() == RUNS {
             break;
         }
         let dir = base.join(format!("hil-{attempt}"));
@@ -79,8 +84,8 @@ fn hil_and_offline_tracking_std_agree_within_10_percent() {
     }
     assert_eq!(
         xs.len(),
-        3,
-        "no three complete HIL runs in five; last: {last}"
+        RUNS,
+        "no {RUNS} complete HIL runs in 7; last: {last}"
     );
     let (hx, hy) = (median(&mut xs), median(&mut ys));
     eprintln!("offline std ({ox:.6}, {oy:.6}) m, median HIL std ({hx:.6}, {hy:.6}) m");
