@@ -13,6 +13,16 @@ fn papers_002_and_001_are_reproduced_offline() {
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("reproduction.json")).unwrap())
             .unwrap();
+    let golden: serde_json::Value = serde_json::from_str(include_str!("golden/reproduction.json"))
+        .expect("golden/reproduction.json parses");
+    let mut differences = Vec::new();
+    diff("", &golden, &json, &mut differences);
+    assert!(
+        differences.is_empty(),
+        "reproduction.json differs from golden/reproduction.json in {} place(s):\n{}",
+        differences.len(),
+        differences.join("\n")
+    );
     for m in ["1", "2", "3"] {
         for k in ["x_err_m", "y_err_m", "x_std_m", "y_std_m"] {
             assert!(json["microbox"]["methods"][m][k].is_number(), "{m}.{k}");
@@ -71,4 +81,30 @@ fn papers_002_and_001_are_reproduced_offline() {
     assert!((f - 1.12).abs() < 0.02 * 1.12, "{f} Hz");
     assert!((su.matsuoka.reference_frequency_hz - 1.121).abs() < 0.01);
     std::fs::remove_dir_all(&out).ok();
+}
+
+/// Every leaf where `want` and `got` differ, as `path: want != got` (numbers compared exactly:
+/// serde_json prints the shortest text that reads back to the same f64).
+fn diff(path: &str, want: &serde_json::Value, got: &serde_json::Value, out: &mut Vec<String>) {
+    use serde_json::Value;
+    match (want, got) {
+        (Value::Object(a), Value::Object(b)) => {
+            for (k, va) in a {
+                match b.get(k) {
+                    Some(vb) => diff(&format!("{path}.{k}"), va, vb, out),
+                    None => out.push(format!("{path}.{k}: missing")),
+                }
+            }
+            for k in b.keys().filter(|k| !a.contains_key(*k)) {
+                out.push(format!("{path}.{k}: not in the golden file"));
+            }
+        }
+        (Value::Array(a), Value::Array(b)) if a.len() == b.len() => {
+            for (i, (va, vb)) in a.iter().zip(b).enumerate() {
+                diff(&format!("{path}[{i}]"), va, vb, out);
+            }
+        }
+        _ if want != got => out.push(format!("{path}: {want} != {got}")),
+        _ => {}
+    }
 }
