@@ -13,8 +13,9 @@ pub struct LatencyHistogram {
     hist: Histogram<u64>,
 }
 
-/// Percentiles of a timing figure, in microseconds, as every report shows them.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+/// Percentiles of a timing figure, in microseconds, as every report shows them (the daemons'
+/// reports, `summary.json`, `bench.json`, `armloop report`).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
 pub struct Percentiles {
     pub count: u64,
     pub p50: f64,
@@ -23,7 +24,29 @@ pub struct Percentiles {
     pub p999: f64,
     pub p9999: f64,
     pub max: f64,
+    /// Absent from `summary.json` files written before it was carried there: read as 0.
+    #[serde(default)]
     pub mean: f64,
+}
+
+impl Percentiles {
+    /// The percentiles (µs) of a histogram of nanosecond values (all zero when it is empty).
+    pub fn of_ns(hist: &Histogram<u64>) -> Self {
+        let us = |ns: u64| ns as f64 / 1_000.0;
+        if hist.is_empty() {
+            return Self::default();
+        }
+        Self {
+            count: hist.len(),
+            p50: us(hist.value_at_quantile(0.50)),
+            p90: us(hist.value_at_quantile(0.90)),
+            p99: us(hist.value_at_quantile(0.99)),
+            p999: us(hist.value_at_quantile(0.999)),
+            p9999: us(hist.value_at_quantile(0.9999)),
+            max: us(hist.max()),
+            mean: hist.mean() / 1_000.0,
+        }
+    }
 }
 
 impl LatencyHistogram {
@@ -51,29 +74,7 @@ impl LatencyHistogram {
 
     /// Percentiles in µs (all zero when empty).
     pub fn percentiles_us(&self) -> Percentiles {
-        let us = |ns: u64| ns as f64 / 1_000.0;
-        if self.hist.is_empty() {
-            return Percentiles {
-                count: 0,
-                p50: 0.0,
-                p90: 0.0,
-                p99: 0.0,
-                p999: 0.0,
-                p9999: 0.0,
-                max: 0.0,
-                mean: 0.0,
-            };
-        }
-        Percentiles {
-            count: self.hist.len(),
-            p50: us(self.hist.value_at_quantile(0.50)),
-            p90: us(self.hist.value_at_quantile(0.90)),
-            p99: us(self.hist.value_at_quantile(0.99)),
-            p999: us(self.hist.value_at_quantile(0.999)),
-            p9999: us(self.hist.value_at_quantile(0.9999)),
-            max: us(self.hist.max()),
-            mean: self.hist.mean() / 1_000.0,
-        }
+        Percentiles::of_ns(&self.hist)
     }
 }
 

@@ -5,7 +5,8 @@
 
 use crate::error::ToolError;
 use crate::plot::{self, Chart, Series, Style};
-use crate::summary::{self, Quantiles, Summary};
+use crate::summary::{self, Summary};
+use armloop_rt::Percentiles;
 use armloop_rt::{read_hlog, HlogData};
 use controller::ControllerReport;
 use plant_emulator::report::PlantReport;
@@ -33,7 +34,7 @@ pub struct FigureRow {
     pub label: String,
     /// "hlog" (merged interval log) or "json" (the daemon's report).
     pub source: &'static str,
-    pub q: Quantiles,
+    pub q: Percentiles,
 }
 
 /// What `report` found in a run folder.
@@ -54,31 +55,7 @@ fn us(ns: u64) -> f64 {
     ns as f64 / 1_000.0
 }
 
-/// Percentiles (µs) of a merged interval log.
-pub fn quantiles_of(h: &hdrhistogram::Histogram<u64>) -> Quantiles {
-    if h.is_empty() {
-        return Quantiles {
-            p50: 0.0,
-            p90: 0.0,
-            p99: 0.0,
-            p999: 0.0,
-            p9999: 0.0,
-            max: 0.0,
-            count: 0,
-        };
-    }
-    Quantiles {
-        p50: us(h.value_at_quantile(0.5)),
-        p90: us(h.value_at_quantile(0.9)),
-        p99: us(h.value_at_quantile(0.99)),
-        p999: us(h.value_at_quantile(0.999)),
-        p9999: us(h.value_at_quantile(0.9999)),
-        max: us(h.max()),
-        count: h.len(),
-    }
-}
-
-fn json_quantiles(s: &Summary, figure: &str) -> Option<Quantiles> {
+fn json_quantiles(s: &Summary, figure: &str) -> Option<Percentiles> {
     let t = &s.timing;
     match figure {
         "wakeup_latency" => Some(t.wakeup_latency_us),
@@ -171,7 +148,7 @@ pub fn figure_rows(
                 figure: figure.to_string(),
                 label: label.to_string(),
                 source: "hlog",
-                q: quantiles_of(&data.total),
+                q: Percentiles::of_ns(&data.total),
             });
             logs.push((label.to_string(), data));
         } else if let Some(q) = s.and_then(|s| json_quantiles(s, figure)) {

@@ -7,40 +7,14 @@ use plant_emulator::report::PlantReport;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
-/// p50/p99/p99.9/max of a timing figure (µs).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct Quantiles {
-    pub p50: f64,
-    pub p90: f64,
-    pub p99: f64,
-    pub p999: f64,
-    pub p9999: f64,
-    pub max: f64,
-    pub count: u64,
-}
-
-impl From<Percentiles> for Quantiles {
-    fn from(p: Percentiles) -> Self {
-        Self {
-            p50: p.p50,
-            p90: p.p90,
-            p99: p.p99,
-            p999: p.p999,
-            p9999: p.p9999,
-            max: p.max,
-            count: p.count,
-        }
-    }
-}
-
 /// `timing.*`.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct TimingSection {
-    pub wakeup_latency_us: Quantiles,
-    pub execution_us: Quantiles,
-    pub round_trip_us: Quantiles,
-    pub sensor_to_command_us: Quantiles,
-    pub plant_tick_latency_us: Option<Quantiles>,
+    pub wakeup_latency_us: Percentiles,
+    pub execution_us: Percentiles,
+    pub round_trip_us: Percentiles,
+    pub sensor_to_command_us: Percentiles,
+    pub plant_tick_latency_us: Option<Percentiles>,
     pub deadline_budget_us: f64,
     pub deadline_misses: u64,
     pub skipped_releases: u64,
@@ -140,14 +114,13 @@ pub fn build(
         end_reason: c.end_reason.clone(),
         tracking: c.tracking,
         timing: TimingSection {
-            wakeup_latency_us: c.timing.wakeup_latency_us.into(),
-            execution_us: c.timing.execution_us.into(),
+            wakeup_latency_us: c.timing.wakeup_latency_us,
+            execution_us: c.timing.execution_us,
             round_trip_us: p
                 .map(|p| p.driver.round_trip_us)
-                .unwrap_or(c.timing.round_trip_us)
-                .into(),
-            sensor_to_command_us: c.timing.sensor_to_command_us.into(),
-            plant_tick_latency_us: p.map(|p| p.driver.tick_latency_us.into()),
+                .unwrap_or(c.timing.round_trip_us),
+            sensor_to_command_us: c.timing.sensor_to_command_us,
+            plant_tick_latency_us: p.map(|p| p.driver.tick_latency_us),
             deadline_budget_us: c.timing.deadline_budget_us,
             deadline_misses: c.timing.deadline_misses,
             skipped_releases: c.timing.skipped_releases,
@@ -185,7 +158,7 @@ pub fn build(
     }
 }
 
-fn q(label: &str, x: &Quantiles) -> String {
+fn q(label: &str, x: &Percentiles) -> String {
     format!(
         "  {label:<18} p50 {:>7.1}  p99 {:>7.1}  p99.9 {:>7.1}  max {:>8.1} µs\n",
         x.p50, x.p99, x.p999, x.max
