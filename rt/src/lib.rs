@@ -1,11 +1,12 @@
 //! Real-time plumbing shared by both daemons: CLOCK_MONOTONIC, absolute-time sleeps, the
 //! hard-periodic ticker with its skip policy, process set-up (SCHED_FIFO, mlockall, CPU
 //! pinning, /dev/cpu_dma_latency), host facts, termination signals, preallocated timing
-//! histograms and event logs.
+//! histograms and event logs, and the counting allocator that proves a loop allocates nothing.
 //!
 //! This crate is not in DESIGN.md's table: both the controller and hw-driver need the same
 //! clock and set-up, and neither may depend on the other, so it lives here once.
 
+pub mod alloc_guard;
 mod clock;
 mod error;
 mod events;
