@@ -149,7 +149,7 @@ impl CommandGuard {
             mode,
             tau: frame.tau,
             motor: frame.motor,
-            pointer: frame.pointer,
+            aux: frame.pointer,
         };
         let wants_motion = frame.has(command_flags::ENABLE) && !frame.has(command_flags::BRAKE);
         self.state = match (self.state, wants_motion) {
@@ -179,6 +179,25 @@ impl CommandGuard {
         };
         self.latest = Some(actuation);
         true
+    }
+
+    /// A command the hardware cannot apply (its mode is not one the plant accepts) arrived at
+    /// `now_ns`: counted as invalid, and the drive brakes at once, latched like any run of
+    /// invalid commands. A controller that sends the wrong mode is misconfigured; waiting for
+    /// more of them would only delay the brake.
+    pub fn refuse(&mut self, now_ns: u64, events: &mut EventLog, reason: &'static str) {
+        self.rejected += 1;
+        self.consecutive_invalid = self.consecutive_invalid.saturating_add(1);
+        if self.state != DriveState::Braked(BrakeCause::InvalidCommands) {
+            self.state = DriveState::Braked(BrakeCause::InvalidCommands);
+            events.push(Event {
+                t_ns: now_ns,
+                source: SOURCE,
+                kind: "invalid_command",
+                reason,
+                value: f64::from(self.consecutive_invalid),
+            });
+        }
     }
 
     /// Commands now come from a new controller process, which numbers its frames from 1:

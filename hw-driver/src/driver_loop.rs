@@ -1,21 +1,32 @@
-//! The one driver loop: serves `hil/<arm>/sensor` and `hil/<arm>/command` for any [`Hardware`].
+//! The daemon's driver loop: serves `hil/<arm>/sensor` and `hil/<arm>/command` for any
+//! [`Hardware`] by running [`DriverCore::tick`] on CLOCK_MONOTONIC. This file keeps only what
+//! is the daemon's own: the iceoryx2 channels (and the sensor-trigger events), the real clock
+//! and its absolute-time [`Ticker`], the watch on the controller's process, the timing log and
+//! the allocation count of the loop thread.
 //!
-//! Per tick k (released at t0 + k T by our own absolute-time schedule):
-//! sample the sensors and publish a SensorFrame → take every command that arrived (validate,
-//! sequence check, round trip) → command watchdog → apply the newest command (zero-order hold
-//! until the next tick) or brake. Nothing here allocates after start-up.
+//! The loop allocates nothing on the system heap after start-up: iceoryx2 0.10 allocates one
+//! small `Rc` per sample sent, which the counting allocator (`armloop_rt::alloc_guard`,
+//! installed by the plant binary) serves from its preallocated pool while the loop runs in an
+//! [`RtSection`]; every other allocation on this thread is counted in the report
+//! (`allocations_in_loop`), and a test asserts it stays 0.
 
-use crate::command_guard::{CommandGuard, Decision, DriveState};
+use crate::core::{CoreConfig, DriverCore, Port, TickTime};
 use crate::error::DriverError;
-use crate::hardware::{Hardware, SensorReading};
+use crate::hardware::Hardware;
 use crate::options::DriverOptions;
 use crate::report::DriverReport;
-use crate::timing_log::TickSample;
+use crate::timing_log::{TickSample, TimingSink};
+use armloop_rt::alloc_guard::{
+    counting_is_active, prefault_pool, thread_rt_alloc_stats, RtSection,
+};
 use armloop_rt::{
-    apply_rt_setup, Clock, EventLog, LatencyHistogram, MonotonicClock, RtRequest, TerminationFlag,
+    apply_rt_setup, Clock, LatencyHistogram, MonotonicClock, PeerWatch, RtRequest, TerminationFlag,
     Ticker,
 };
-use ipc_types::{create_node, open_service, sensor_status, CommandFrame, IpcError, SensorFrame};
+use iceoryx2::port::publisher::Publisher;
+use iceoryx2::port::subscriber::Subscriber;
+use iceoryx2::prelude::ipc;
+use ipc_types::{create_node, open_service, CommandFrame, IpcError, SensorFrame};
 use ipc_types::{EventKind, EventSignal, EventWait};
 
 /// How the driver loop runs.
@@ -29,46 +40,12 @@ pub struct DriverConfig {
     pub period_ns: u64,
     /// Brake when no fresh command arrived for this long (ns).
     pub command_timeout_ns: u64,
-    /// Brake after this many invalid commands in a row.
+    /// Brake after this many invalid commands in a row ([`crate::INVALID_COMMAND_LIMIT`]).
     pub invalid_command_limit: u32,
     /// Real-time set-up of the loop thread.
     pub rt: RtRequest,
     /// Stop after this many ticks (None: until SIGINT/SIGTERM).
     pub max_ticks: Option<u64>,
-}
-
-/// The sensor frame (payload and status bits; header left to the caller) for a reading taken
-/// in drive state `state`. Public so that the offline simulator builds frames exactly as the
-/// driver loop does.
-pub fn sensor_frame(r: &SensorReading, state: DriveState, invalid_in_a_row: u32) -> SensorFrame {
-    let mut f = SensorFrame::zeroed();
-    f.q = r.q;
-    if let Some(dq) = r.dq {
-        f.dq = dq;
-        f.status |= sensor_status::HAS_VELOCITY;
-    }
-    f.tau_act = r.tau_act;
-    f.motor_current = r.motor_current;
-    f.handle_force = r.handle_force;
-    f.applied_tau = r.applied_tau;
-    if r.deadman_closed {
-        f.status |= sensor_status::DEADMAN_CLOSED;
-    }
-    f.invalid_commands = invalid_in_a_row;
-    f.status |= match state {
-        DriveState::Running => 0,
-        DriveState::WaitingForCommand => sensor_status::BRAKED | sensor_status::WAITING_FOR_COMMAND,
-        DriveState::Braked(crate::BrakeCause::CommandStale) => {
-            sensor_status::BRAKED | sensor_status::COMMAND_STALE
-        }
-        DriveState::Braked(crate::BrakeCause::InvalidCommands) => {
-            sensor_status::BRAKED | sensor_status::INVALID_COMMANDS
-        }
-        DriveState::Braked(crate::BrakeCause::StopRequested) => {
-            sensor_status::BRAKED | sensor_status::STOP_REQUESTED
-        }
-    };
-    f
 }
 
 fn refused_publisher(arm: &str, role: &str, service: &str, reason: String) -> IpcError {
@@ -95,10 +72,57 @@ fn refused_publisher(arm: &str, role: &str, service: &str, reason: String) -> Ip
     }
 }
 
+/// The daemon's side of [`Port`]: iceoryx2 publisher and subscriber, the sensor-trigger
+/// events, the peer watch.
+struct IpcPort {
+    publisher: Publisher<ipc::Service, SensorFrame, ()>,
+    subscriber: Subscriber<ipc::Service, CommandFrame, ()>,
+    sensor_signal: Option<EventSignal>,
+    command_wait: Option<EventWait>,
+    /// Sensor mode: how long after the release the tick waits for its command (ns).
+    command_wait_ns: u64,
+    /// Sensor mode: the controller has been answering, so wait for its command.
+    expect_command: bool,
+    release_ns: u64,
+    peer: PeerWatch,
+    send_failures: u64,
+}
+
+impl Port for IpcPort {
+    fn publish(&mut self, frame: &SensorFrame) {
+        if self.publisher.send_copy(*frame).is_err() {
+            self.send_failures += 1;
+        }
+        if let Some(signal) = self.sensor_signal.as_ref() {
+            signal.notify();
+        }
+        // Sensor mode: wait (with a deadline inside the period) for the command computed from
+        // this frame, once the controller has been answering.
+        if let (Some(wait), true) = (self.command_wait.as_ref(), self.expect_command) {
+            let deadline = self.release_ns + self.command_wait_ns;
+            let now = MonotonicClock::now();
+            if deadline > now {
+                wait.wait(deadline - now);
+            }
+        }
+    }
+
+    fn next_command(&mut self) -> Option<CommandFrame> {
+        match self.subscriber.receive() {
+            Ok(Some(sample)) => Some(*sample.payload()),
+            _ => None,
+        }
+    }
+
+    fn peer_died(&mut self) -> bool {
+        self.peer.is_dead()
+    }
+}
+
 /// Runs the driver loop for `hw` until `stop` is raised or `max_ticks` ran. The hardware is
 /// safe-stopped on every way out.
 pub fn run_driver<H: Hardware>(
-    hw: &mut H,
+    hw: H,
     cfg: &DriverConfig,
     stop: &TerminationFlag,
 ) -> Result<DriverReport, DriverError> {
@@ -107,7 +131,7 @@ pub fn run_driver<H: Hardware>(
 
 /// [`run_driver`] with [`DriverOptions`].
 pub fn run_driver_with<H: Hardware>(
-    hw: &mut H,
+    hw: H,
     cfg: &DriverConfig,
     stop: &TerminationFlag,
     opts: &DriverOptions,
@@ -147,12 +171,6 @@ pub fn run_driver_with<H: Hardware>(
     } else {
         (None, None)
     };
-    let command_wait_ns = if opts.command_wait_ns == 0 {
-        cfg.period_ns / 2
-    } else {
-        opts.command_wait_ns.min(cfg.period_ns)
-    };
-    let mut expect_command = false;
     let trigger = if opts.sensor_triggered {
         "sensor"
     } else {
@@ -162,153 +180,130 @@ pub fn run_driver_with<H: Hardware>(
         opts.hlog_dir.as_deref(),
         format!("{} of arm {}, {trigger} trigger", cfg.role, cfg.arm_name),
     )?;
+    let mut port = IpcPort {
+        publisher,
+        subscriber,
+        sensor_signal,
+        command_wait,
+        command_wait_ns: if opts.command_wait_ns == 0 {
+            cfg.period_ns / 2
+        } else {
+            opts.command_wait_ns.min(cfg.period_ns)
+        },
+        expect_command: false,
+        release_ns: 0,
+        // A non-real-time thread watches the controller's process; the loop only reads a flag.
+        peer: PeerWatch::start(&cfg.role)?,
+        send_failures: 0,
+    };
 
-    let mut guard = CommandGuard::new(cfg.command_timeout_ns, cfg.invalid_command_limit);
-    let mut events = EventLog::with_capacity(4096);
     let mut tick_latency = LatencyHistogram::new()?;
     let mut round_trip = LatencyHistogram::new()?;
     let (_rt_guard, rt) = apply_rt_setup(&cfg.role, &cfg.rt);
-
     let mut clock = MonotonicClock;
-    let now = clock.now_ns();
-    let t0 = (now / cfg.period_ns + 2) * cfg.period_ns;
-    let mut ticker = Ticker::new(t0, cfg.period_ns)?;
-    let mut sequence = 0u64;
-    let mut last_command_seq = 0u64;
-    let mut last_command_sample_ns = 0u64;
-    let mut last_round_trip_ns = 0u64;
-    let (mut ticks, mut braked_ticks, mut sensor_frames) = (0u64, 0u64, 0u64);
-    // A non-real-time thread watches the controller's process; the loop only reads a flag.
-    let peer = armloop_rt::PeerWatch::start(&cfg.role)?;
-    let my_pid = std::process::id();
-    let mut controller_pid = 0u32;
-    hw.safe_stop();
-    let end_reason = loop {
-        if stop.is_raised() {
-            break "terminated";
-        }
-        if cfg.max_ticks.is_some_and(|m| ticks >= m) {
-            break "max_ticks";
-        }
-        let Some(release) = ticker.wait_next(&mut clock) else {
-            continue;
-        };
-        ticks += 1;
-        tick_latency.record_ns(release.wakeup_latency_ns());
-        guard.excuse_own_stall(release.skipped.saturating_mul(cfg.period_ns));
-
-        if let Some(wait) = command_wait.as_ref() {
-            // Forget wake-ups of commands already taken, so the wait below waits for this one.
-            wait.drain();
-        }
-
-        // 1. Sample and publish.
-        let sample_ns = clock.now_ns();
-        let reading = match hw.read(release.release_ns) {
-            Ok(r) => r,
-            Err(e) => {
-                hw.safe_stop();
-                return Err(DriverError::Hardware(e));
-            }
-        };
-        sequence += 1;
-        let mut frame = sensor_frame(&reading, guard.state(), guard.consecutive_invalid());
-        frame.header.sequence = sequence;
-        frame.header.sender_pid = my_pid;
-        frame.header.sample_time_ns = sample_ns;
-        frame.header.echo_sequence = last_command_seq;
-        frame.header.echo_sample_time_ns = last_command_sample_ns;
-        frame.round_trip_ns = last_round_trip_ns;
-        frame.command_frames_lost = guard.frames_lost;
-        frame.header.publish_time_ns = clock.now_ns();
-        if publisher.send_copy(frame).is_ok() {
-            sensor_frames += 1;
-        }
-        if let Some(signal) = sensor_signal.as_ref() {
-            signal.notify();
-        }
-        // Sensor mode: wait (with a deadline inside the period) for the command computed from
-        // this frame, once the controller has been answering.
-        if let (Some(wait), true) = (command_wait.as_ref(), expect_command) {
-            let deadline = release.release_ns + command_wait_ns;
-            let now = clock.now_ns();
-            if deadline > now {
-                wait.wait(deadline - now);
-            }
-        }
-        let mut command_this_tick = false;
-
-        // 2. Take every command that arrived since the last tick.
-        let rx_ns = clock.now_ns();
-        while let Ok(Some(sample)) = subscriber.receive() {
-            let cmd = *sample.payload();
-            if cmd.header.sender_pid != 0 && cmd.header.sender_pid != controller_pid {
-                if controller_pid != 0 {
-                    guard.new_controller();
-                }
-                controller_pid = cmd.header.sender_pid;
-                peer.watch(controller_pid);
-            }
-            if guard.on_command(&cmd, rx_ns, &mut events) {
-                last_command_seq = cmd.header.sequence;
-                last_command_sample_ns = cmd.header.sample_time_ns;
-                if cmd.header.echo_sample_time_ns > 0 {
-                    last_round_trip_ns = rx_ns.saturating_sub(cmd.header.echo_sample_time_ns);
-                    round_trip.record_ns(last_round_trip_ns);
-                    timing_sink.push(TickSample::round_trip(
-                        release.release_ns,
-                        last_round_trip_ns,
-                    ));
-                }
-                command_this_tick = true;
-            }
-        }
-
-        expect_command = command_this_tick;
-        timing_sink.push(TickSample::tick(
-            release.release_ns,
-            release.wakeup_latency_ns(),
-        ));
-
-        // 3. Watchdog, then apply or brake.
-        if peer.is_dead() {
-            guard.peer_died(rx_ns, &mut events);
-        }
-        match guard.decide(rx_ns, &mut events) {
-            Decision::Apply(a) => {
-                if let Err(e) = hw.write(&a, release.release_ns) {
-                    hw.safe_stop();
-                    return Err(DriverError::Hardware(e));
-                }
-            }
-            Decision::Brake => {
-                if guard.state() != DriveState::WaitingForCommand {
-                    braked_ticks += 1;
-                }
-                hw.safe_stop();
-            }
-        }
+    let core_cfg = CoreConfig {
+        period_ns: cfg.period_ns,
+        command_timeout_ns: cfg.command_timeout_ns,
+        invalid_command_limit: cfg.invalid_command_limit,
+        sender_pid: std::process::id(),
     };
-    hw.safe_stop();
+    let mut core = DriverCore::start(hw, MonotonicClock, core_cfg)?;
+    let t0 = (clock.now_ns() / cfg.period_ns + 2) * cfg.period_ns;
+    let mut ticker = Ticker::new(t0, cfg.period_ns)?;
+
+    let counted = counting_is_active();
+    prefault_pool();
+    let allocations_before = thread_rt_alloc_stats();
+    let loop_result = {
+        let _rt = RtSection::enter();
+        run_ticks(
+            &mut core,
+            &mut port,
+            &mut ticker,
+            &mut clock,
+            &mut timing_sink,
+            (&mut tick_latency, &mut round_trip),
+            cfg,
+            stop,
+        )
+    };
+    let allocations_after = thread_rt_alloc_stats();
+    core.stop();
+    let end_reason = loop_result?;
     let timing_dropped = timing_sink.dropped;
     timing_writer.finish(timing_sink)?;
 
+    let guard = core.guard();
+    let counters = core.counters();
     Ok(DriverReport {
-        ticks,
+        ticks: counters.ticks,
         skipped_releases: ticker.skipped_total(),
-        sensor_frames,
+        sensor_frames: counters.sensor_frames - port.send_failures.min(counters.sensor_frames),
         command_frames: guard.accepted,
         invalid_commands: guard.rejected,
         command_frames_lost: guard.frames_lost,
-        braked_ticks,
+        braked_ticks: counters.braked_ticks,
+        no_sample_ticks: counters.no_sample_ticks,
+        hardware_transient_errors: counters.transient_errors,
+        refused_mode_commands: counters.refused_mode,
         tick_latency_us: tick_latency.percentiles_us(),
         round_trip_us: round_trip.percentiles_us(),
         rt,
-        events: events.records(),
-        events_dropped: events.dropped(),
+        allocations_in_loop: counted.then(|| allocations_after.heap - allocations_before.heap),
+        pool_allocations_in_loop: counted.then(|| allocations_after.pool - allocations_before.pool),
+        events: core.events().records(),
+        events_dropped: core.events().dropped(),
         end_reason: end_reason.to_string(),
         trigger: trigger.to_string(),
         timing_log_dropped: timing_dropped,
         command_timeout_ns: cfg.command_timeout_ns,
     })
+}
+
+/// The loop proper, on the real-time thread: wait for the release, tick, log the timing.
+#[allow(clippy::too_many_arguments)]
+fn run_ticks<H: Hardware>(
+    core: &mut DriverCore<H, MonotonicClock>,
+    port: &mut IpcPort,
+    ticker: &mut Ticker,
+    clock: &mut MonotonicClock,
+    timing: &mut TimingSink,
+    (tick_latency, round_trip): (&mut LatencyHistogram, &mut LatencyHistogram),
+    cfg: &DriverConfig,
+    stop: &TerminationFlag,
+) -> Result<&'static str, DriverError> {
+    loop {
+        if stop.is_raised() {
+            return Ok("terminated");
+        }
+        if cfg.max_ticks.is_some_and(|m| core.counters().ticks >= m) {
+            return Ok("max_ticks");
+        }
+        let Some(release) = ticker.wait_next(clock) else {
+            continue;
+        };
+        tick_latency.record_ns(release.wakeup_latency_ns());
+        if let Some(wait) = port.command_wait.as_ref() {
+            // Forget wake-ups of commands already taken, so the tick waits for this one.
+            wait.drain();
+        }
+        port.release_ns = release.release_ns;
+        let at = TickTime {
+            release_ns: release.release_ns,
+            skipped: release.skipped,
+        };
+        let done = core.tick(at, port)?;
+        port.expect_command = done.commands > 0;
+        if let Some(pid) = done.new_controller {
+            port.peer.watch(pid);
+        }
+        if let Some(rt_ns) = done.round_trip_ns {
+            round_trip.record_ns(rt_ns);
+            timing.push(TickSample::round_trip(release.release_ns, rt_ns));
+        }
+        timing.push(TickSample::tick(
+            release.release_ns,
+            release.wakeup_latency_ns(),
+        ));
+    }
 }

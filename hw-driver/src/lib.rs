@@ -1,19 +1,32 @@
 //! The driver side of the contract: the [`Hardware`] trait a plant implements (the emulator
-//! is one; a real arm's driver is another), and the one driver loop that serves the sensor and
-//! command channels for any implementation: periodic tick, frame validation, command timeout,
-//! brake, and the driver-side report. A real driver writes only the three trait methods.
+//! is one; a real arm's driver is another) with its documented contract, the one driver tick
+//! ([`DriverCore`]) that every run uses (daemon, `armloop simulate`, the paper runs), the
+//! daemon's loop that serves the sensor and command channels with it, the conformance suite
+//! every backend must pass, and a small mock backend.
 
 mod command_guard;
+pub mod conformance;
+mod core;
 mod driver_loop;
 mod error;
 mod hardware;
+pub mod mock;
 mod options;
 mod report;
+mod sensor_frame;
 pub mod timing_log;
 
+pub use crate::core::{
+    CoreConfig, CoreCounters, DriverCore, Port, TickReport, TickTime, EVENT_CAPACITY,
+    INVALID_COMMAND_LIMIT, T0_NS,
+};
 pub use command_guard::{BrakeCause, CommandGuard, Decision, DriveState};
-pub use driver_loop::{run_driver, run_driver_with, sensor_frame, DriverConfig};
-pub use error::{DriverError, HwError};
-pub use hardware::{Actuation, Hardware, SensorReading};
+pub use driver_loop::{run_driver, run_driver_with, DriverConfig};
+pub use error::{DriverError, HwError, Severity};
+pub use hardware::{
+    sensors, Actuation, Capabilities, Hardware, ModeSet, ReadOutcome, Sample, SensorReading,
+    AUX_LEN,
+};
 pub use options::DriverOptions;
 pub use report::DriverReport;
+pub use sensor_frame::sensor_frame;

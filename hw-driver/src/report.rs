@@ -20,17 +20,33 @@ pub struct DriverReport {
     pub command_frames_lost: u64,
     /// Ticks spent braked after the first command arrived.
     pub braked_ticks: u64,
+    /// Ticks whose read found no new sample (no sensor frame published).
+    #[serde(default)]
+    pub no_sample_ticks: u64,
+    /// Transient hardware errors (counted; the drive went on).
+    #[serde(default)]
+    pub hardware_transient_errors: u64,
+    /// Commands refused because the hardware does not accept their mode (braked).
+    #[serde(default)]
+    pub refused_mode_commands: u64,
     /// Tick wake-up latency (µs).
     pub tick_latency_us: Percentiles,
     /// Round trip: command received − sample time of the sensor frame it echoes (µs).
     pub round_trip_us: Percentiles,
     /// Real-time set-up obtained.
     pub rt: RtReport,
+    /// System-heap allocations on the loop thread while it ran (must be 0); `None` where the
+    /// counting allocator is not the process's global allocator (nothing was counted).
+    #[serde(default)]
+    pub allocations_in_loop: Option<u64>,
+    /// Allocations the loop took from the preallocated pool (iceoryx2's per-sample state).
+    #[serde(default)]
+    pub pool_allocations_in_loop: Option<u64>,
     /// Safety events (command_stale, invalid_command, rearmed).
     pub events: Vec<EventRecord>,
     /// Events that did not fit the preallocated log.
     pub events_dropped: u64,
-    /// How the loop ended: "terminated" (signal), "max_ticks", "hardware_error".
+    /// How the loop ended: "terminated" (signal), "max_ticks", "hardware_error" (a fatal hardware error ends the driver with an error instead).
     pub end_reason: String,
     /// "timer" (the controller's own timer releases its cycles) or "sensor" (this loop's
     /// sensor frames wake the controller and the loop waits for its command).

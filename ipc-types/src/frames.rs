@@ -19,6 +19,15 @@ pub mod sensor_status {
     pub const INVALID_COMMANDS: u32 = 1 << 5;
     /// The controller asked the plant to stop (end of run); braked without a fault.
     pub const STOP_REQUESTED: u32 = 1 << 6;
+    /// The plant has joint torque sensors: `tau_act` is measured (else it is zero and means
+    /// nothing: a law that needs it must refuse to run, not read 0 N m).
+    pub const HAS_JOINT_TORQUE: u32 = 1 << 7;
+    /// The plant has motor current sensors: `motor_current` is measured (else zero).
+    pub const HAS_MOTOR_CURRENT: u32 = 1 << 8;
+    /// The plant has a handle force sensor: `handle_force` is measured (else zero).
+    pub const HAS_HANDLE_FORCE: u32 = 1 << 9;
+    /// The plant has a dead-man switch: `DEADMAN_CLOSED` means something (else it is never set).
+    pub const HAS_DEADMAN: u32 = 1 << 10;
 }
 
 /// Bits of [`CommandFrame::flags`].
@@ -70,11 +79,12 @@ pub struct SensorFrame {
     pub q: [f64; 2],
     /// Joint velocities (rad/s) if `HAS_VELOCITY`, else zero.
     pub dq: [f64; 2],
-    /// Measured link torques (N m) from joint torque sensors (strain gauges); zero if absent.
+    /// Measured link torques (N m) from joint torque sensors (strain gauges); zero if absent
+    /// (`HAS_JOINT_TORQUE` clear).
     pub tau_act: [f64; 2],
-    /// Motor armature currents (A), up to four motors; zero if absent.
+    /// Motor armature currents (A), up to four motors; zero if absent (`HAS_MOTOR_CURRENT`).
     pub motor_current: [f64; 4],
-    /// Force the user applies at the handle (N, x and y); zero if absent.
+    /// Force the user applies at the handle (N, x and y); zero if absent (`HAS_HANDLE_FORCE`).
     pub handle_force: [f64; 2],
     /// Joint torques the plant applied during the last period (N m).
     pub applied_tau: [f64; 2],
@@ -100,7 +110,8 @@ pub struct CommandFrame {
     /// Motor torques (N m) for [`CommandMode::MotorTorque`], or motor currents (A) for
     /// [`CommandMode::MotorCurrent`].
     pub motor: [f64; 4],
-    /// Unit vector (x, y) in which the user should push the handle now; zero when none.
+    /// Unit vector (x, y) in which the user should push the handle now; zero when none. The
+    /// driver side carries it opaquely as the plant's auxiliary output (`hw_driver::Actuation::aux`).
     pub pointer: [f64; 2],
 }
 

@@ -54,7 +54,7 @@ fn plant_periods(c: &mut Criterion) {
                 mode,
                 tau: [0.01, -0.005],
                 motor: [0.01, -0.01, 0.005, -0.005],
-                pointer: [0.0; 2],
+                aux: [0.0; 2],
             };
             hw.write(&a, now).is_ok()
         });

@@ -1,6 +1,8 @@
 //! The emulated arm as a [`Hardware`]: physics advanced to each sample time, encoders
 //! quantized (after seeded noise, if the scenario asks for it), torques or motor currents
-//! applied with zero-order hold, brake on `safe_stop`.
+//! applied with zero-order hold, brake on `safe_stop`. Its capabilities follow the scenario's
+//! plant: joint torques for the rigid arm, motor currents for the Micro-Box rig (with current
+//! sensors), a velocity sensor if the scenario has one; the worm-driven rig answers for itself.
 
 use crate::dc_motor::DcMotor;
 use crate::disturbance::Disturbance;
@@ -11,7 +13,10 @@ use crate::loads::Loads;
 use crate::noise::NoiseSource;
 use crate::rigid_arm::RigidArm;
 use arm_model::Vec2;
-use hw_driver::{Actuation, Hardware, HwError, SensorReading};
+use hw_driver::{
+    sensors, Actuation, Capabilities, Hardware, HwError, ModeSet, ReadOutcome, Sample,
+    SensorReading,
+};
 use ipc_types::CommandMode;
 use scenarios::{NoiseConfig, PlantModel, Scenario};
 
@@ -72,11 +77,13 @@ impl EmulatedArm {
         &self.plant
     }
 
-    /// Advances the physics by whole periods up to `now_ns` (a skipped tick integrates two).
-    fn advance_to(&mut self, now_ns: u64) {
+    /// Advances the physics by whole periods up to `now_ns` (a skipped tick integrates two)
+    /// and returns the time reached, or `None` if not one whole period passed since the last
+    /// sample (no new sample).
+    fn advance_to(&mut self, now_ns: u64) -> Option<u64> {
         let Some(last) = self.last_sample_ns else {
             self.last_sample_ns = Some(now_ns);
-            return;
+            return Some(now_ns);
         };
         let periods = now_ns.saturating_sub(last) / self.period_ns;
         let dt = self.period_ns as f64 * 1e-9;
@@ -91,7 +98,9 @@ impl EmulatedArm {
             self.plant.step(dt);
         }
         self.periods += periods;
-        self.last_sample_ns = Some(last + periods * self.period_ns);
+        let reached = last + periods * self.period_ns;
+        self.last_sample_ns = Some(reached);
+        (periods > 0).then_some(reached)
     }
 
     /// Samples the sensors of the current state without advancing time or drawing noise.
@@ -133,12 +142,43 @@ impl EmulatedArm {
 }
 
 impl Hardware for EmulatedArm {
-    fn read(&mut self, now_ns: u64) -> Result<SensorReading, HwError> {
+    fn capabilities(&self) -> Capabilities {
+        if let Some(w) = self.worm.as_deref() {
+            return w.capabilities();
+        }
+        let modes = match self.model {
+            PlantModel::RigidArm => ModeSet::only(CommandMode::JointTorque),
+            PlantModel::MicroboxRig => ModeSet::only(CommandMode::MotorCurrent),
+            // A worm-driven model without its rig sections takes nothing (validation says why).
+            PlantModel::DualWormArm | PlantModel::SingleWormArm => ModeSet::NONE,
+        };
+        let mut present = 0;
+        if self.velocity_sensor {
+            present |= sensors::JOINT_VELOCITY;
+        }
+        if self.plant.loads().has_motors() {
+            present |= sensors::MOTOR_CURRENT;
+        }
+        Capabilities {
+            modes,
+            sensors: present,
+            // One period of physics is integrated inside `read`; it must end well within the
+            // period so that the tick can still publish, take commands and apply them.
+            max_read_block_ns: self.period_ns / 2,
+        }
+    }
+
+    fn read(&mut self, now_ns: u64) -> Result<ReadOutcome, HwError> {
         if let Some(w) = self.worm.as_mut() {
             return w.read(now_ns);
         }
-        self.advance_to(now_ns);
-        Ok(self.sample_noisy())
+        Ok(match self.advance_to(now_ns) {
+            Some(t_ns) => ReadOutcome::Sample(Sample {
+                t_ns,
+                reading: self.sample_noisy(),
+            }),
+            None => ReadOutcome::NoNewSample,
+        })
     }
 
     fn write(&mut self, actuation: &Actuation, now_ns: u64) -> Result<(), HwError> {

@@ -1,9 +1,9 @@
 //! Deliberate faults for fault-injection tests of the controller side: a [`Hardware`] wrapper
-//! whose sensors start reporting NaN after a number of reads.
+//! whose sensors start reporting NaN after a number of samples.
 
-use hw_driver::{Actuation, Hardware, HwError, SensorReading};
+use hw_driver::{Actuation, Capabilities, Hardware, HwError, ReadOutcome};
 
-/// Wraps a plant; after `nan_after_reads` reads every reading has a NaN joint angle.
+/// Wraps a plant; after `nan_after_reads` samples every sample has a NaN joint angle.
 #[derive(Debug)]
 pub struct FaultInjector<'a, H: Hardware> {
     inner: &'a mut H,
@@ -23,13 +23,31 @@ impl<'a, H: Hardware> FaultInjector<'a, H> {
 }
 
 impl<H: Hardware> Hardware for FaultInjector<'_, H> {
-    fn read(&mut self, now_ns: u64) -> Result<SensorReading, HwError> {
-        let mut r = self.inner.read(now_ns)?;
-        self.reads += 1;
-        if self.nan_after_reads.is_some_and(|n| self.reads > n) {
-            r.q[0] = f64::NAN;
+    fn capabilities(&self) -> Capabilities {
+        self.inner.capabilities()
+    }
+
+    fn configure(&mut self) -> Result<(), HwError> {
+        self.inner.configure()
+    }
+
+    fn activate(&mut self) -> Result<(), HwError> {
+        self.inner.activate()
+    }
+
+    fn deactivate(&mut self) {
+        self.inner.deactivate();
+    }
+
+    fn read(&mut self, now_ns: u64) -> Result<ReadOutcome, HwError> {
+        let mut outcome = self.inner.read(now_ns)?;
+        if let ReadOutcome::Sample(s) = &mut outcome {
+            self.reads += 1;
+            if self.nan_after_reads.is_some_and(|n| self.reads > n) {
+                s.reading.q[0] = f64::NAN;
+            }
         }
-        Ok(r)
+        Ok(outcome)
     }
 
     fn write(&mut self, actuation: &Actuation, now_ns: u64) -> Result<(), HwError> {

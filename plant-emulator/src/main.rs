@@ -1,13 +1,19 @@
 //! `plant-emulator`: the emulated arm served on the arm's channels (`run`), or the offline
 //! model check (`replay`).
 
+use armloop_rt::alloc_guard::CountingAllocator;
 use clap::{Parser, Subcommand};
-use hw_driver::{run_driver_with, DriverConfig, DriverOptions};
+use hw_driver::{run_driver_with, DriverConfig, DriverOptions, INVALID_COMMAND_LIMIT};
 use plant_emulator::report::{PlantReport, PlantTruth};
 use plant_emulator::{replay, EmulatedArm, PlantError};
 use scenarios::Scenario;
 use std::path::PathBuf;
 use std::process::ExitCode;
+
+/// Counts (and pools) the driver loop's allocations: `driver.allocations_in_loop` in
+/// `plant-report.json` (see `armloop_rt::alloc_guard`).
+#[global_allocator]
+static ALLOCATOR: CountingAllocator = CountingAllocator;
 
 #[derive(Parser)]
 #[command(
@@ -72,7 +78,7 @@ fn run(
         role: "plant-emulator".to_string(),
         period_ns,
         command_timeout_ns: scenario.plant.command_timeout_ns(period_ns),
-        invalid_command_limit: 3,
+        invalid_command_limit: INVALID_COMMAND_LIMIT,
         rt: scenario.rt.plant.clone(),
         max_ticks,
     };
@@ -82,7 +88,7 @@ fn run(
         hlog_dir: out.clone(),
     };
     let report = run_driver_with(
-        &mut plant_emulator::fault_injection::FaultInjector::new(&mut hw, inject_nan_sensor_after),
+        plant_emulator::fault_injection::FaultInjector::new(&mut hw, inject_nan_sensor_after),
         &cfg,
         &stop,
         &opts,
@@ -125,6 +131,9 @@ fn run(
 }
 
 fn main() -> ExitCode {
+    armloop_rt::alloc_guard::abort_on_rt_heap_allocation(
+        std::env::var_os("ARMLOOP_ABORT_ON_RT_ALLOC").is_some(),
+    );
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Run {

@@ -1,6 +1,7 @@
 //! Watching a peer process for death from a non-real-time thread: the loop only reads an
-//! atomic flag. A plant or controller killed with SIGKILL is seen within microseconds
-//! (pidfd), not after a stale-frame timeout.
+//! atomic flag. A plant or controller killed with SIGKILL is seen once the watcher thread
+//! wakes from its pidfd poll and the loop reads the flag on its next tick: a few ms end to end
+//! (the measured detection time is in the README), not after a stale-frame timeout.
 
 use std::sync::atomic::{AtomicBool, AtomicU32, Ordering};
 use std::sync::Arc;

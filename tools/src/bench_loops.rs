@@ -135,9 +135,14 @@ pub fn time_law_steps(
         let warm_up = iterations / 10;
         for k in 0..warm_up + iterations {
             let now = base_ns + k * period_ns;
-            let reading = plant
+            let Some(sample) = plant
                 .read(now)
-                .map_err(|e| ToolError::RunFailed(e.to_string()))?;
+                .map_err(|e| ToolError::RunFailed(e.to_string()))?
+                .sample()
+            else {
+                continue;
+            };
+            let reading = sample.reading;
             frame.q = reading.q;
             frame.applied_tau = reading.applied_tau;
             frame.header.sequence = k + 1;
@@ -156,7 +161,7 @@ pub fn time_law_steps(
                     mode: CommandMode::JointTorque,
                     tau: [out.tau[0], out.tau[1]],
                     motor: [0.0; 4],
-                    pointer: [0.0; 2],
+                    aux: [0.0; 2],
                 };
                 plant
                     .write(&act, now)

@@ -1,14 +1,9 @@
 //! `armloop simulate`: a scenario offline in one process, controller and plant in lockstep on
 //! a simulated clock, faster than real time. It runs the very code of the daemons: the same
-//! `ControllerCycle`, the same `EmulatedArm` driven through `hw_driver::Hardware` and
-//! `hw_driver::CommandGuard`, sensor frames built by `hw_driver::sensor_frame`, rows written by
-//! the controller's telemetry writer. It writes the same `telemetry.csv` and `summary.json`
-//! (mode "offline") as `armloop run`, and repeats bit for bit.
-//!
-//! The schedule is the daemons' nominal one: plant tick k at k T samples the sensors, applies
-//! the commands that arrived since tick k−1 and holds them until tick k+1; controller cycle k
-//! runs `controller_phase` T later on the frame of tick k, so its command is applied from tick
-//! k+1 (timer trigger) or, with `trigger = "sensor"`, at once within tick k.
+//! `ControllerCycle`, the same `EmulatedArm` behind the daemon's own driver tick
+//! (`hw_driver::DriverCore`), rows written by the controller's telemetry writer, on the
+//! daemons' nominal schedule ([`Lockstep`]). It writes the same `telemetry.csv` and
+//! `summary.json` (mode "offline") as `armloop run`, and repeats bit for bit.
 
 use crate::error::ToolError;
 use crate::launcher::{resolve_scenario, RunRequest};
@@ -20,16 +15,15 @@ use controller::telemetry::{write_row, CSV_HEADER};
 use controller::timing::ControllerTiming;
 use controller::tracking::TrackingStats;
 use controller::{ControllerCycle, ControllerReport};
-use hw_driver::{sensor_frame, CommandGuard, Decision, Hardware};
-use ipc_types::{CommandFrame, SensorFrame, TelemetryFrame};
+use ipc_types::TelemetryFrame;
 use plant_emulator::EmulatedArm;
-use scenarios::{Scenario, TriggerMode};
+use scenarios::Scenario;
 use std::collections::BTreeMap;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
-/// The plant's first tick (ns): any non-zero origin; sequence numbers and times start here.
-const T0_NS: u64 = 1_000_000_000;
+mod lockstep;
+pub use lockstep::{ControllerPort, Lockstep, LockstepCycle};
 
 /// What `armloop simulate` was asked to do.
 #[derive(Debug, Clone, Default)]
@@ -119,37 +113,6 @@ impl From<ToolError> for LockstepError {
     }
 }
 
-/// The plant's side of one tick after sampling, as the driver loop does it: take the pending
-/// command (if any) through the command guard, then apply it or brake. `last` is the echo
-/// state (sequence, sample time, round trip) the next sensor frame reports.
-fn plant_apply(
-    hw: &mut EmulatedArm,
-    guard: &mut CommandGuard,
-    pending: &mut Option<CommandFrame>,
-    rx_ns: u64,
-    last: &mut (u64, u64, u64),
-    events: &mut EventLog,
-) -> Result<(), ToolError> {
-    if let Some(cmd) = pending.take() {
-        if guard.on_command(&cmd, rx_ns, events) {
-            last.0 = cmd.header.sequence;
-            last.1 = cmd.header.sample_time_ns;
-            if cmd.header.echo_sample_time_ns > 0 {
-                last.2 = rx_ns.saturating_sub(cmd.header.echo_sample_time_ns);
-            }
-        }
-    }
-    match guard.decide(rx_ns, events) {
-        Decision::Apply(a) => hw
-            .write(&a, rx_ns)
-            .map_err(|e| ToolError::RunFailed(format!("plant: {e}"))),
-        Decision::Brake => {
-            hw.safe_stop();
-            Ok(())
-        }
-    }
-}
-
 /// The lockstep loop: every controller cycle's telemetry frame goes to `sink` (in order).
 pub fn run_lockstep(
     scenario: &Scenario,
@@ -161,89 +124,44 @@ pub fn run_lockstep(
     let period_ns = scenario.timing.period_ns();
     let duration_s = controller::runtime::run_duration_s(scenario, &cycle);
     let total_cycles = (duration_s * 1e9 / period_ns as f64).round() as u64;
-    let phase_ns = (scenario.timing.controller_phase * period_ns as f64) as u64;
-    let sensor_trigger = scenario.timing.trigger == TriggerMode::Sensor;
-
-    let mut hw = EmulatedArm::from_scenario(scenario);
-    let mut guard = CommandGuard::new(scenario.plant.command_timeout_ns(period_ns), 3);
-    let mut plant_events = EventLog::with_capacity(4096);
     let mut events = EventLog::with_capacity(4096);
     let mut stats = TrackingStats::default();
     let timing = ControllerTiming::new(scenario.timing.deadline_budget_ns())
         .map_err(|e| ToolError::from(controller::ControllerError::from(e)))?;
 
-    let mut pending: Option<CommandFrame> = None;
-    let (mut last_cmd_seq, mut last_cmd_sample_ns, mut last_round_trip_ns) = (0u64, 0u64, 0u64);
-    let mut command_sequence = 0u64;
+    let mut lockstep = Lockstep::new(
+        EmulatedArm::from_scenario(scenario),
+        scenario,
+        &mut cycle,
+        &mut events,
+    )?;
     let mut rows = 0u64;
-    hw.safe_stop();
     let mut end_reason = "completed";
-
     for k in 0..total_cycles {
-        let tick_ns = T0_NS + k * period_ns;
-        // Plant tick k: sample (the physics advances to tick_ns), publish.
-        let reading = hw
-            .read(tick_ns)
-            .map_err(|e| ToolError::RunFailed(format!("plant: {e}")))?;
-        let mut frame: SensorFrame =
-            sensor_frame(&reading, guard.state(), guard.consecutive_invalid());
-        frame.header.sequence = k + 1;
-        frame.header.sample_time_ns = tick_ns;
-        frame.header.publish_time_ns = tick_ns;
-        frame.header.echo_sequence = last_cmd_seq;
-        frame.header.echo_sample_time_ns = last_cmd_sample_ns;
-        frame.round_trip_ns = last_round_trip_ns;
-        frame.command_frames_lost = guard.frames_lost;
-        let mut last = (last_cmd_seq, last_cmd_sample_ns, last_round_trip_ns);
-        if !sensor_trigger {
-            // Timer trigger: the command of cycle k−1 arrived before this tick.
-            plant_apply(
-                &mut hw,
-                &mut guard,
-                &mut pending,
-                tick_ns,
-                &mut last,
-                &mut plant_events,
-            )?;
-        }
-
-        // Controller cycle k, `controller_phase` later, on frame k.
-        let release_ns = tick_ns + if sensor_trigger { 0 } else { phase_ns };
-        cycle.observe_sequence(frame.header.sequence);
-        let t_s = k as f64 * period_ns as f64 * 1e-9;
-        let out = cycle.step(t_s, release_ns, Some(&frame), &mut events);
-        command_sequence += 1;
-        let mut cmd = out.command(command_sequence, release_ns);
-        cmd.header.publish_time_ns = release_ns;
-        pending = Some(cmd);
-        if sensor_trigger {
-            // Sensor trigger: the plant waits for this command within tick k.
-            plant_apply(
-                &mut hw,
-                &mut guard,
-                &mut pending,
-                release_ns,
-                &mut last,
-                &mut plant_events,
-            )?;
-        }
-        (last_cmd_seq, last_cmd_sample_ns, last_round_trip_ns) = last;
-
+        let LockstepCycle {
+            out,
+            t_s,
+            release_ns,
+        } = lockstep.step(k)?;
         let mut tf = out.telemetry(t_s, k, release_ns);
-        tf.header.sequence = command_sequence;
+        tf.header.sequence = lockstep.port.command_sequence;
         tf.header.publish_time_ns = release_ns;
         tf.sensor_to_command_ns = release_ns.saturating_sub(out.sensor_sample_ns);
         stats.add([tf.x_ref[0] - tf.x[0], tf.x_ref[1] - tf.x[1]]);
         sink(&tf).map_err(LockstepError::Io)?;
         rows += 1;
-        if cycle.fault().is_some() {
+        if lockstep.port.cycle().fault().is_some() {
             end_reason = "fault";
             break;
         }
     }
+    let command_sequence = lockstep.port.command_sequence;
+    let command_frames_lost = lockstep.core.guard().frames_lost;
+    let mut plant_side = lockstep.core.events().records();
+    let plant_events_dropped = lockstep.core.events().dropped();
+    drop(lockstep);
 
     let wd = cycle.watchdog();
-    let mut plant_side = plant_events.records();
     let mut all_events = events.records();
     all_events.append(&mut plant_side);
     all_events.sort_by_key(|e| e.t_ns);
@@ -263,7 +181,7 @@ pub fn run_lockstep(
             sensor_frames: rows,
             command_frames: command_sequence,
             sensor_frames_lost: wd.frames_lost,
-            command_frames_lost: guard.frames_lost,
+            command_frames_lost,
             invalid_frames: wd.invalid_frames,
             held_cycles: wd.held_cycles,
             telemetry_rows: rows,
@@ -286,7 +204,7 @@ pub fn run_lockstep(
         },
         safety: SafetySummary {
             events: all_events,
-            events_dropped: events.dropped() + plant_events.dropped(),
+            events_dropped: events.dropped() + plant_events_dropped,
             fault: cycle.fault().map(str::to_string),
             sensor_stale_cycles: scenario.safety.sensor_stale_cycles_at(period_ns),
         },

@@ -8,7 +8,10 @@ use super::operator::{HandleState, PathView, VirtualOperator};
 use super::sensors::DualWormSensors;
 use super::truth::{MotionTruth, TruthRecorder};
 use arm_model::{ArmParams, Vec2};
-use hw_driver::{Actuation, Hardware, HwError, SensorReading};
+use hw_driver::{
+    sensors, Actuation, Capabilities, Hardware, HwError, ModeSet, ReadOutcome, Sample,
+    SensorReading,
+};
 use ipc_types::CommandMode;
 use scenarios::{DualWormPlantConfig, GuidedCircleConfig, OperatorConfig};
 
@@ -137,25 +140,47 @@ impl DualWormEmulator {
     }
 }
 
+/// The rig's sensors: encoders, strain gauges, armature currents, the handle's force sensor
+/// and dead-man switch; no tachometers (000's rig estimates velocity).
+const RIG_SENSORS: u32 =
+    sensors::JOINT_TORQUE | sensors::MOTOR_CURRENT | sensors::HANDLE_FORCE | sensors::DEADMAN;
+
 impl Hardware for DualWormEmulator {
-    fn read(&mut self, now_ns: u64) -> Result<SensorReading, HwError> {
-        match self.last_sample_ns {
-            None => self.last_sample_ns = Some(now_ns),
+    fn capabilities(&self) -> Capabilities {
+        Capabilities {
+            modes: ModeSet::only(CommandMode::MotorTorque),
+            sensors: RIG_SENSORS,
+            // One period of physics and of the virtual operator is integrated inside `read`.
+            max_read_block_ns: self.period_ns / 2,
+        }
+    }
+
+    fn read(&mut self, now_ns: u64) -> Result<ReadOutcome, HwError> {
+        let t_ns = match self.last_sample_ns {
+            None => now_ns,
             Some(last) => {
                 let periods = now_ns.saturating_sub(last) / self.period_ns;
+                if periods == 0 {
+                    return Ok(ReadOutcome::NoNewSample);
+                }
                 for _ in 0..periods {
                     self.advance_period();
                 }
-                self.last_sample_ns = Some(last + periods * self.period_ns);
+                last + periods * self.period_ns
             }
-        }
-        Ok(self.sample())
+        };
+        self.last_sample_ns = Some(t_ns);
+        Ok(ReadOutcome::Sample(Sample {
+            t_ns,
+            reading: self.sample(),
+        }))
     }
 
+    /// `aux` is the pointer shown to the operator (unit vector, zero: none).
     fn write(&mut self, actuation: &Actuation, _now_ns: u64) -> Result<(), HwError> {
         match actuation.mode {
             CommandMode::MotorTorque => {
-                self.apply(actuation.motor, actuation.pointer);
+                self.apply(actuation.motor, actuation.aux);
                 Ok(())
             }
             _ => Err(HwError::UnsupportedMode(
