@@ -1,0 +1,217 @@
+//! The one driver tick on the mock backend and a simulated clock: what a frame carries, how
+//! commands are taken, refused or timed out, how hardware errors of each severity are handled,
+//! and that a panic still brakes.
+
+use armloop_rt::SimulatedClock;
+use hw_driver::mock::{MockHardware, MockProbe};
+use hw_driver::{
+    BrakeCause, CoreConfig, DriveState, DriverCore, Port, Severity, TickTime,
+    INVALID_COMMAND_LIMIT, T0_NS,
+};
+use ipc_types::{command_flags, sensor_status, CommandFrame, CommandMode, SensorFrame};
+use std::collections::VecDeque;
+
+const T: u64 = 1_000_000;
+
+#[derive(Default)]
+struct TestPort {
+    frames: Vec<SensorFrame>,
+    inbox: VecDeque<CommandFrame>,
+    panic_on_publish: bool,
+}
+
+impl Port for TestPort {
+    fn publish(&mut self, frame: &SensorFrame) {
+        assert!(!self.panic_on_publish, "deliberate panic inside the tick");
+        self.frames.push(*frame);
+    }
+    fn next_command(&mut self) -> Option<CommandFrame> {
+        self.inbox.pop_front()
+    }
+}
+
+fn cfg() -> CoreConfig {
+    CoreConfig {
+        period_ns: T,
+        command_timeout_ns: 3 * T,
+        invalid_command_limit: INVALID_COMMAND_LIMIT,
+        sender_pid: 7,
+    }
+}
+
+fn core(hw: MockHardware) -> DriverCore<MockHardware, SimulatedClock> {
+    DriverCore::start(hw, SimulatedClock { now_ns: T0_NS }, cfg()).expect("the mock starts")
+}
+
+/// Tick `k`, with the clock at its release.
+fn tick(
+    c: &mut DriverCore<MockHardware, SimulatedClock>,
+    port: &mut TestPort,
+    k: u64,
+) -> Result<hw_driver::TickReport, hw_driver::HwError> {
+    let release_ns = T0_NS + k * T;
+    c.clock_mut().now_ns = release_ns;
+    c.tick(
+        TickTime {
+            release_ns,
+            skipped: 0,
+        },
+        port,
+    )
+}
+
+fn command(seq: u64, echo: &SensorFrame, mode: CommandMode) -> CommandFrame {
+    let mut f = CommandFrame::zeroed();
+    f.header.sequence = seq;
+    f.header.sender_pid = 42;
+    f.header.sample_time_ns = echo.header.sample_time_ns + T / 2;
+    f.header.echo_sequence = echo.header.sequence;
+    f.header.echo_sample_time_ns = echo.header.sample_time_ns;
+    f.mode = mode as u32;
+    f.flags = command_flags::ENABLE;
+    f.tau = [0.5, -0.5];
+    f
+}
+
+#[test]
+fn a_frame_carries_sequence_sample_time_echo_round_trip_and_sensors_present() {
+    let hw = MockHardware::new();
+    let probe = hw.probe();
+    let mut c = core(hw);
+    let mut port = TestPort::default();
+    tick(&mut c, &mut port, 0).unwrap();
+    let f1 = port.frames[0];
+    assert_eq!(f1.header.sequence, 1);
+    assert_eq!(f1.header.sample_time_ns, T0_NS);
+    assert_eq!(f1.header.sender_pid, 7);
+    assert!(f1.has(sensor_status::HAS_VELOCITY | sensor_status::WAITING_FOR_COMMAND));
+    assert!(
+        !f1.has(sensor_status::HAS_JOINT_TORQUE),
+        "the mock has no gauges"
+    );
+
+    port.inbox
+        .push_back(command(1, &f1, CommandMode::JointTorque));
+    let done = tick(&mut c, &mut port, 1).unwrap();
+    assert_eq!(done.commands, 1);
+    assert_eq!(done.new_controller, Some(42));
+    assert_eq!(
+        done.round_trip_ns,
+        Some(T),
+        "received at tick 1, echoing tick 0"
+    );
+    assert_eq!(MockProbe::get(&probe.writes), 1);
+
+    tick(&mut c, &mut port, 2).unwrap();
+    let f3 = port.frames[2];
+    assert_eq!(f3.header.echo_sequence, 1);
+    assert_eq!(f3.header.echo_sample_time_ns, T0_NS + T / 2);
+    assert_eq!(f3.round_trip_ns, T);
+    assert_eq!(f3.status & sensor_status::BRAKED, 0, "running");
+    assert!(f3.applied_tau[0] > 0.0);
+}
+
+#[test]
+fn a_command_in_a_mode_the_plant_does_not_take_is_refused_and_brakes_without_ending() {
+    let hw = MockHardware::new();
+    let probe = hw.probe();
+    let mut c = core(hw);
+    let mut port = TestPort::default();
+    tick(&mut c, &mut port, 0).unwrap();
+    let f1 = port.frames[0];
+    port.inbox
+        .push_back(command(1, &f1, CommandMode::MotorTorque));
+    let done = tick(&mut c, &mut port, 1).expect("the plant goes on");
+    assert_eq!(done.commands, 0);
+    assert_eq!(
+        c.guard().state(),
+        DriveState::Braked(BrakeCause::InvalidCommands)
+    );
+    assert_eq!((c.guard().rejected, c.counters().refused_mode), (1, 1));
+    assert_eq!(MockProbe::get(&probe.writes), 0, "nothing was applied");
+    tick(&mut c, &mut port, 2).unwrap();
+    assert!(port.frames[2].has(sensor_status::BRAKED | sensor_status::INVALID_COMMANDS));
+    // A brake request in any mode is honoured, not refused.
+    let mut stop = command(2, &f1, CommandMode::MotorTorque);
+    stop.flags = command_flags::BRAKE;
+    port.inbox.push_back(stop);
+    tick(&mut c, &mut port, 3).unwrap();
+    assert_eq!(c.counters().refused_mode, 1);
+}
+
+#[test]
+fn a_stale_controller_brakes_after_the_timeout() {
+    let mut c = core(MockHardware::new());
+    let mut port = TestPort::default();
+    tick(&mut c, &mut port, 0).unwrap();
+    let f1 = port.frames[0];
+    port.inbox
+        .push_back(command(1, &f1, CommandMode::JointTorque));
+    tick(&mut c, &mut port, 1).unwrap();
+    for k in 2..=4 {
+        tick(&mut c, &mut port, k).unwrap();
+        assert_eq!(c.guard().state(), DriveState::Running, "tick {k}");
+    }
+    tick(&mut c, &mut port, 5).unwrap();
+    assert_eq!(
+        c.guard().state(),
+        DriveState::Braked(BrakeCause::CommandStale)
+    );
+    assert_eq!(c.counters().braked_ticks, 1);
+}
+
+#[test]
+fn a_repeated_read_is_no_new_sample_and_publishes_nothing() {
+    let mut c = core(MockHardware::new());
+    let mut port = TestPort::default();
+    tick(&mut c, &mut port, 0).unwrap();
+    let done = tick(&mut c, &mut port, 0).unwrap();
+    assert!(!done.published);
+    assert_eq!((port.frames.len(), c.counters().no_sample_ticks), (1, 1));
+}
+
+#[test]
+fn a_transient_error_is_counted_and_the_drive_goes_on() {
+    let mut c = core(MockHardware::new().fail_reads(2, Severity::Transient));
+    let mut port = TestPort::default();
+    tick(&mut c, &mut port, 0).unwrap();
+    for k in 1..4 {
+        let done = tick(&mut c, &mut port, k).expect("transient errors do not end the driver");
+        assert!(!done.published);
+    }
+    assert_eq!(c.counters().transient_errors, 3);
+    assert_eq!(c.counters().ticks, 4);
+    assert_eq!(c.events().events()[0].kind, "hardware_transient");
+}
+
+#[test]
+fn a_fatal_error_safe_stops_and_ends() {
+    let hw = MockHardware::new().fail_reads(2, Severity::Fatal);
+    let probe = hw.probe();
+    let mut c = core(hw);
+    let mut port = TestPort::default();
+    tick(&mut c, &mut port, 0).unwrap();
+    let stops = MockProbe::get(&probe.safe_stops);
+    assert!(tick(&mut c, &mut port, 1).is_err());
+    assert!(MockProbe::get(&probe.safe_stops) > stops);
+}
+
+#[test]
+fn a_panic_inside_the_tick_still_safe_stops_and_deactivates_the_hardware() {
+    let hw = MockHardware::new();
+    let probe = hw.probe();
+    let result = std::panic::catch_unwind(move || {
+        let mut c = core(hw);
+        let mut port = TestPort {
+            panic_on_publish: true,
+            ..TestPort::default()
+        };
+        let _ = tick(&mut c, &mut port, 0);
+    });
+    assert!(result.is_err(), "the port panicked");
+    assert_eq!(MockProbe::get(&probe.deactivates), 1);
+    assert!(
+        MockProbe::get(&probe.safe_stops) >= 2,
+        "at start and on unwinding"
+    );
+}
