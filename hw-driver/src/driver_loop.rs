@@ -4,11 +4,14 @@
 //! and its absolute-time [`Ticker`], the watch on the controller's process, the timing log and
 //! the allocation count of the loop thread.
 //!
-//! The loop allocates nothing on the system heap after start-up: iceoryx2 0.10 allocates one
-//! small `Rc` per sample sent, which the counting allocator (`armloop_rt::alloc_guard`,
-//! installed by the plant binary) serves from its preallocated pool while the loop runs in an
+//! The loop allocates nothing on the system heap per tick: iceoryx2 0.10 allocates one small
+//! `Rc` per sample sent, which the counting allocator (`armloop_rt::alloc_guard`, installed by
+//! the plant binary) serves from its preallocated pool while the loop runs in an
 //! [`RtSection`]; every other allocation on this thread is counted in the report
-//! (`allocations_in_loop`), and a test asserts it stays 0.
+//! (`allocations_in_loop`), and a test asserts it stays 0 in steady state. One exception is
+//! counted apart: in sensor-trigger mode iceoryx2's `Notifier::notify` rebuilds its listener
+//! table (a `Vec` and the new connection) whenever a listener attaches or leaves, i.e. when the
+//! controller starts or stops; those few allocations are `allocations_on_listener_change`.
 
 use crate::core::{CoreConfig, DriverCore, Port, TickTime};
 use crate::error::DriverError;
@@ -86,6 +89,8 @@ struct IpcPort {
     release_ns: u64,
     peer: PeerWatch,
     send_failures: u64,
+    /// Heap allocations inside `notify` (iceoryx2 rebuilding its listener table).
+    notify_heap: u64,
 }
 
 impl Port for IpcPort {
@@ -94,7 +99,9 @@ impl Port for IpcPort {
             self.send_failures += 1;
         }
         if let Some(signal) = self.sensor_signal.as_ref() {
+            let before = thread_rt_alloc_stats().heap;
             signal.notify();
+            self.notify_heap += thread_rt_alloc_stats().heap - before;
         }
         // Sensor mode: wait (with a deadline inside the period) for the command computed from
         // this frame, once the controller has been answering.
@@ -195,6 +202,7 @@ pub fn run_driver_with<H: Hardware>(
         // A non-real-time thread watches the controller's process; the loop only reads a flag.
         peer: PeerWatch::start(&cfg.role)?,
         send_failures: 0,
+        notify_heap: 0,
     };
 
     let mut tick_latency = LatencyHistogram::new()?;
@@ -251,6 +259,7 @@ pub fn run_driver_with<H: Hardware>(
         rt,
         allocations_in_loop: counted.then(|| allocations_after.heap - allocations_before.heap),
         pool_allocations_in_loop: counted.then(|| allocations_after.pool - allocations_before.pool),
+        allocations_on_listener_change: counted.then_some(port.notify_heap),
         events: core.events().records(),
         events_dropped: core.events().dropped(),
         end_reason: end_reason.to_string(),

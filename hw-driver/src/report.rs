@@ -42,6 +42,11 @@ pub struct DriverReport {
     /// Allocations the loop took from the preallocated pool (iceoryx2's per-sample state).
     #[serde(default)]
     pub pool_allocations_in_loop: Option<u64>,
+    /// Of `allocations_in_loop`, those iceoryx2's sensor-event notifier made while rebuilding
+    /// its listener table because a listener attached or left (sensor trigger: the controller
+    /// started or stopped). Bounded by the number of such changes, never per tick.
+    #[serde(default)]
+    pub allocations_on_listener_change: Option<u64>,
     /// Safety events (command_stale, invalid_command, rearmed).
     pub events: Vec<EventRecord>,
     /// Events that did not fit the preallocated log.
