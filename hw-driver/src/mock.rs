@@ -103,9 +103,9 @@ impl MockHardware {
 
     fn advance(&mut self, dt: f64) {
         let tau = self.applied_tau();
-        for j in 0..2 {
-            self.dq[j] += tau[j] * dt;
-            self.q[j] += self.dq[j] * dt;
+        for ((q, dq), tau) in self.q.iter_mut().zip(self.dq.iter_mut()).zip(tau) {
+            *dq += tau * dt;
+            *q += *dq * dt;
         }
     }
 }

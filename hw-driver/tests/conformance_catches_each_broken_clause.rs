@@ -43,7 +43,7 @@ struct Broken {
     first_t: Option<u64>,
     stopped: bool,
     activations: u32,
-    leak: Vec<Box<u64>>,
+    leak: Vec<Vec<u64>>,
 }
 
 impl Broken {
@@ -90,7 +90,7 @@ impl Hardware for Broken {
             Fault::SlowRead => std::thread::sleep(std::time::Duration::from_nanos(
                 4 * MOCK_CAPABILITIES.max_read_block_ns,
             )),
-            Fault::AllocatingRead => self.leak.push(Box::new(now_ns)),
+            Fault::AllocatingRead => self.leak.push(vec![now_ns]),
             Fault::NeverSamples => return Ok(ReadOutcome::NoNewSample),
             _ => {}
         }
