@@ -10,6 +10,7 @@ use hw_driver::{
 };
 use ipc_types::{command_flags, sensor_status, CommandFrame, CommandMode, SensorFrame};
 use std::collections::VecDeque;
+use std::sync::Arc;
 
 const T: u64 = 1_000_000;
 
@@ -39,7 +40,20 @@ fn cfg() -> CoreConfig {
     }
 }
 
-fn core(hw: MockHardware) -> DriverCore<MockHardware, SimulatedClock> {
+type Core = DriverCore<MockHardware, SimulatedClock>;
+
+/// A core started on `hw` with its first tick run: the core, the port, the mock's probe and
+/// the first frame.
+fn after_first_tick(hw: MockHardware) -> (Core, TestPort, Arc<MockProbe>, SensorFrame) {
+    let probe = hw.probe();
+    let mut c = core(hw);
+    let mut port = TestPort::default();
+    tick(&mut c, &mut port, 0).unwrap();
+    let first = port.frames[0];
+    (c, port, probe, first)
+}
+
+fn core(hw: MockHardware) -> Core {
     DriverCore::start(hw, SimulatedClock { now_ns: T0_NS }, cfg()).expect("the mock starts")
 }
 
@@ -75,12 +89,7 @@ fn command(seq: u64, echo: &SensorFrame, mode: CommandMode) -> CommandFrame {
 
 #[test]
 fn a_frame_carries_sequence_sample_time_echo_round_trip_and_sensors_present() {
-    let hw = MockHardware::new();
-    let probe = hw.probe();
-    let mut c = core(hw);
-    let mut port = TestPort::default();
-    tick(&mut c, &mut port, 0).unwrap();
-    let f1 = port.frames[0];
+    let (mut c, mut port, probe, f1) = after_first_tick(MockHardware::new());
     assert_eq!(f1.header.sequence, 1);
     assert_eq!(f1.header.sample_time_ns, T0_NS);
     assert_eq!(f1.header.sender_pid, 7);
@@ -113,12 +122,7 @@ fn a_frame_carries_sequence_sample_time_echo_round_trip_and_sensors_present() {
 
 #[test]
 fn a_command_in_a_mode_the_plant_does_not_take_is_refused_and_brakes_without_ending() {
-    let hw = MockHardware::new();
-    let probe = hw.probe();
-    let mut c = core(hw);
-    let mut port = TestPort::default();
-    tick(&mut c, &mut port, 0).unwrap();
-    let f1 = port.frames[0];
+    let (mut c, mut port, probe, f1) = after_first_tick(MockHardware::new());
     port.inbox
         .push_back(command(1, &f1, CommandMode::MotorTorque));
     let done = tick(&mut c, &mut port, 1).expect("the plant goes on");
@@ -141,10 +145,7 @@ fn a_command_in_a_mode_the_plant_does_not_take_is_refused_and_brakes_without_end
 
 #[test]
 fn a_stale_controller_brakes_after_the_timeout() {
-    let mut c = core(MockHardware::new());
-    let mut port = TestPort::default();
-    tick(&mut c, &mut port, 0).unwrap();
-    let f1 = port.frames[0];
+    let (mut c, mut port, _, f1) = after_first_tick(MockHardware::new());
     port.inbox
         .push_back(command(1, &f1, CommandMode::JointTorque));
     tick(&mut c, &mut port, 1).unwrap();
