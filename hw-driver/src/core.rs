@@ -46,7 +46,12 @@ pub trait Port {
     /// The next command that arrived since the last tick, oldest first; `None` when there is
     /// no more.
     fn next_command(&mut self) -> Option<CommandFrame>;
-    /// True once the controller's process is known to have exited.
+    /// Commands now come from process `pid` (a new controller): watch it from now on. Called
+    /// within the tick, before [`Port::peer_died`] is asked, so that the death of the previous
+    /// controller is not taken for the death of this one.
+    fn new_controller(&mut self, _pid: u32) {}
+    /// True once the controller's process (the one named last by [`Port::new_controller`]) is
+    /// known to have exited.
     fn peer_died(&mut self) -> bool {
         false
     }
@@ -187,7 +192,9 @@ impl<H: Hardware, C: Clock> DriverCore<H, C> {
         // 2. Take every command that arrived since the last tick.
         let rx_ns = self.clock.now_ns();
         while let Some(cmd) = port.next_command() {
-            self.take(&cmd, rx_ns, &mut report);
+            if let Some(pid) = self.take(&cmd, rx_ns, &mut report) {
+                port.new_controller(pid);
+            }
         }
 
         // 3. Watchdog, then apply or brake.
@@ -210,14 +217,17 @@ impl<H: Hardware, C: Clock> DriverCore<H, C> {
         Ok(report)
     }
 
-    fn take(&mut self, cmd: &CommandFrame, rx_ns: u64, report: &mut TickReport) {
+    /// Takes one command; returns the sender's pid if it is a new controller.
+    fn take(&mut self, cmd: &CommandFrame, rx_ns: u64, report: &mut TickReport) -> Option<u32> {
         let pid = cmd.header.sender_pid;
+        let mut new_controller = None;
         if pid != 0 && pid != self.controller_pid {
             if self.controller_pid != 0 {
                 self.guard.new_controller();
             }
             self.controller_pid = pid;
             report.new_controller = Some(pid);
+            new_controller = Some(pid);
         }
         // Only a command that asks for motion is applied, so only its mode matters: a brake
         // request in any mode is honoured.
@@ -229,7 +239,7 @@ impl<H: Hardware, C: Clock> DriverCore<H, C> {
                 &mut self.events,
                 "braking: the command's mode is not one this hardware accepts",
             );
-            return;
+            return new_controller;
         }
         if self.guard.on_command(cmd, rx_ns, &mut self.events) {
             self.echo_sequence = cmd.header.sequence;
@@ -240,6 +250,7 @@ impl<H: Hardware, C: Clock> DriverCore<H, C> {
             }
             report.commands += 1;
         }
+        new_controller
     }
 
     fn on_error(&mut self, e: HwError, now_ns: u64) -> Result<(), HwError> {

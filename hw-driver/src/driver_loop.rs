@@ -121,6 +121,10 @@ impl Port for IpcPort {
         }
     }
 
+    fn new_controller(&mut self, pid: u32) {
+        self.peer.watch(pid);
+    }
+
     fn peer_died(&mut self) -> bool {
         self.peer.is_dead()
     }
@@ -303,9 +307,6 @@ fn run_ticks<H: Hardware>(
         };
         let done = core.tick(at, port)?;
         port.expect_command = done.commands > 0;
-        if let Some(pid) = done.new_controller {
-            port.peer.watch(pid);
-        }
         if let Some(rt_ns) = done.round_trip_ns {
             round_trip.record_ns(rt_ns);
             timing.push(TickSample::round_trip(release.release_ns, rt_ns));

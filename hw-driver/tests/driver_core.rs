@@ -19,9 +19,18 @@ struct TestPort {
     frames: Vec<SensorFrame>,
     inbox: VecDeque<CommandFrame>,
     panic_on_publish: bool,
+    /// The controller process watched, and the processes that have exited.
+    watched: u32,
+    dead: Vec<u32>,
 }
 
 impl Port for TestPort {
+    fn new_controller(&mut self, pid: u32) {
+        self.watched = pid;
+    }
+    fn peer_died(&mut self) -> bool {
+        self.dead.contains(&self.watched)
+    }
     fn publish(&mut self, frame: &SensorFrame) {
         assert!(!self.panic_on_publish, "deliberate panic inside the tick");
         self.frames.push(*frame);
@@ -215,4 +224,29 @@ fn a_panic_inside_the_tick_still_safe_stops_and_deactivates_the_hardware() {
         MockProbe::get(&probe.safe_stops) >= 2,
         "at start and on unwinding"
     );
+}
+
+#[test]
+fn the_previous_controllers_death_is_not_taken_for_the_new_ones() {
+    let (mut c, mut port, _, f1) = after_first_tick(MockHardware::new());
+    port.inbox
+        .push_back(command(1, &f1, CommandMode::JointTorque));
+    tick(&mut c, &mut port, 1).unwrap();
+    // Controller 42 dies: the drive brakes at once (latched).
+    port.dead.push(42);
+    tick(&mut c, &mut port, 2).unwrap();
+    assert_eq!(
+        c.guard().state(),
+        DriveState::Braked(BrakeCause::CommandStale)
+    );
+    // Controller 43 re-arms with its first command: it runs, and 42's death stays 42's.
+    let mut rearm = command(1, &f1, CommandMode::JointTorque);
+    rearm.header.sender_pid = 43;
+    rearm.flags |= command_flags::REARM;
+    port.inbox.push_back(rearm);
+    let done = tick(&mut c, &mut port, 3).unwrap();
+    assert_eq!(done.new_controller, Some(43));
+    assert_eq!(c.guard().state(), DriveState::Running);
+    let kinds: Vec<&str> = c.events().events().iter().map(|e| e.kind).collect();
+    assert_eq!(kinds, ["command_stale", "rearmed"]);
 }

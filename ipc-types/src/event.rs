@@ -36,7 +36,9 @@ impl EventSignal {
     }
 
     /// Wakes every listener. Returns false if the notification could not be delivered (no
-    /// listener yet is not a failure). Allocation-free.
+    /// listener yet is not a failure). Allocation-free per call, except when a listener attached
+    /// or left since the last call: iceoryx2 0.10 then rebuilds its listener table (a `Vec`
+    /// and the new connection) inside `notify`.
     pub fn notify(&self) -> bool {
         self.notifier.notify().is_ok()
     }
