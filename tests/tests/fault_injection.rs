@@ -307,6 +307,10 @@ fn shm_modes() -> Vec<(String, u32)> {
 }
 
 #[test]
+#[cfg_attr(
+    not(armloop_root),
+    ignore = "needs root: starts an intruder controller as user `nobody` (runuser)"
+)]
 fn another_local_user_cannot_publish_commands() {
     let _s = serial();
     assert_eq!(

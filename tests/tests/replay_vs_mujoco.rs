@@ -1,24 +1,18 @@
 //! `plant-emulator replay` against MuJoCo (an independent rigid-body engine): 2 s of 1 kHz
 //! torque profiles, with and without gravity and damping, must agree to 1e-6 rad.
-//! Needs python3 with `mujoco` and `numpy` (.ci/run installs them).
+//! MuJoCo and numpy come from the tests' own Python environment (`armloop_testenv::python`:
+//! `target/pyenv/`, built on first use from `tools/verify/requirements.txt`).
 
+use armloop_testenv::require_python;
 use armloop_tests::{bin, scratch, workspace_root};
 use std::path::Path;
 use std::process::Command;
-
-fn python_has_mujoco() -> bool {
-    Command::new("python3")
-        .args(["-c", "import mujoco, numpy"])
-        .status()
-        .map(|s| s.success())
-        .unwrap_or(false)
-}
 
 fn check(arm: &Path, dir: &Path, label: &str, x0: &str) {
     let script = workspace_root().join("tools/verify/replay_vs_mujoco.py");
     let tau = dir.join(format!("{label}-tau.csv"));
     let traj = dir.join(format!("{label}-traj.csv"));
-    let gen = Command::new("python3")
+    let gen = Command::new(require_python())
         .arg(&script)
         .args([
             "gen",
@@ -59,7 +53,7 @@ fn check(arm: &Path, dir: &Path, label: &str, x0: &str) {
         2001 + 1,
         "{label}: one row per torque row plus the header"
     );
-    let out = Command::new("python3")
+    let out = Command::new(require_python())
         .arg(&script)
         .args([
             "check",
@@ -113,9 +107,14 @@ fn variant(
 
 #[test]
 fn replay_agrees_with_mujoco_with_and_without_gravity_and_damping() {
+    let modules = Command::new(require_python())
+        .args(["-c", "import mujoco, numpy"])
+        .output()
+        .unwrap();
     assert!(
-        python_has_mujoco(),
-        "python3 with mujoco and numpy is needed: `pip install mujoco numpy` (.ci/run does this)"
+        modules.status.success(),
+        "the tests' Python environment lacks mujoco or numpy: {}",
+        String::from_utf8_lossy(&modules.stderr)
     );
     let dir = scratch("replay_vs_mujoco");
     let arms = workspace_root().join("scenarios/arms");

@@ -1,20 +1,14 @@
 //! The `.hlog` files armloop writes are read by HdrHistogram's own Python log reader (PyPI
-//! `hdrhistogram`, module `hdrh`) with the same interval and value counts. Skipped, saying so,
-//! when python3 or that package is missing.
+//! `hdrhistogram`, module `hdrh`) with the same interval and value counts. The package comes
+//! from the tests' own Python environment (`armloop_testenv::python`: `target/pyenv/`, built on
+//! first use from `tools/verify/requirements.txt`); the test fails if it cannot be provisioned.
 
+use armloop_testenv::require_python;
 use std::process::Command;
 
 #[test]
 fn hdrhistogram_python_reads_our_interval_logs() {
-    let have_hdrh = Command::new("python3")
-        .args(["-c", "import hdrh.log"])
-        .status()
-        .map(|s| s.success())
-        .unwrap_or(false);
-    if !have_hdrh {
-        eprintln!("SKIPPED: python3 with the `hdrhistogram` package is not installed (pip install hdrhistogram)");
-        return;
-    }
+    let python = require_python();
     let dir = std::env::temp_dir().join(format!("armloop-hlog-py-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let mut rec = armloop_rt::IntervalRecorder::new(&["wakeup_latency"], 1_000_000_000).unwrap();
@@ -24,7 +18,7 @@ fn hdrhistogram_python_reads_our_interval_logs() {
     }
     let files = rec.write_all(&dir, "python check").unwrap();
     let script = concat!(env!("CARGO_MANIFEST_DIR"), "/scripts/verify_hlog.py");
-    let out = Command::new("python3")
+    let out = Command::new(python)
         .arg(script)
         .arg(&files[0])
         .output()
