@@ -7,11 +7,7 @@ use std::process::Command;
 /// Makes sure Debian's `package` is installed for `what`, judged by `present` (run before and
 /// after installing). As root runs `apt-get install`, with `apt-get update` first only when
 /// the package lists do not know the package yet.
-pub fn ensure(
-    what: &str,
-    package: &str,
-    present: impl Fn() -> bool,
-) -> Result<(), ProvisionError> {
+pub fn ensure(what: &str, package: &str, present: impl Fn() -> bool) -> Result<(), ProvisionError> {
     if present() {
         return Ok(());
     }

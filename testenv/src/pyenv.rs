@@ -63,8 +63,9 @@ fn provision() -> Result<PathBuf, ProvisionError> {
             output: ran.tail,
         });
     }
-    std::fs::write(dir.join(STAMP), &stamp)
-        .map_err(|e| ProvisionError::io(format!("cannot write {}", dir.join(STAMP).display()), e))?;
+    std::fs::write(dir.join(STAMP), &stamp).map_err(|e| {
+        ProvisionError::io(format!("cannot write {}", dir.join(STAMP).display()), e)
+    })?;
     Ok(py)
 }
 
@@ -73,7 +74,10 @@ fn provision() -> Result<PathBuf, ProvisionError> {
 fn base_identity() -> Result<String, ProvisionError> {
     let probe = || {
         Command::new(BASE)
-            .args(["-c", "import sys; print(sys.version); print(sys.base_prefix)"])
+            .args([
+                "-c",
+                "import sys; print(sys.version); print(sys.base_prefix)",
+            ])
             .output()
     };
     let first = probe();
@@ -103,7 +107,10 @@ fn create_venv(dir: &Path) -> Result<(), ProvisionError> {
             std::fs::remove_dir_all(dir)
                 .map_err(|e| ProvisionError::io(format!("cannot remove {}", dir.display()), e))?;
         }
-        run::run(Command::new(BASE).args(["-m", "venv"]).arg(dir), "python3 -m venv")
+        run::run(
+            Command::new(BASE).args(["-m", "venv"]).arg(dir),
+            "python3 -m venv",
+        )
     };
     let ran = attempt()?;
     if !ran.ok && root::is_root() {

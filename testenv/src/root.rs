@@ -40,7 +40,15 @@ pub fn check_gate(built_as_root: bool) -> Result<(), String> {
     Err(format!(
         "the root gate was built {} but the tests run as euid {euid}: the root-only tests \
          would be {}; rebuild (`touch tests/build.rs`, or `cargo clean -p armloop-tests`)",
-        if built_as_root { "as root" } else { "as a normal user" },
-        if built_as_root { "run and fail" } else { "ignored although root could run them" },
+        if built_as_root {
+            "as root"
+        } else {
+            "as a normal user"
+        },
+        if built_as_root {
+            "run and fail"
+        } else {
+            "ignored although root could run them"
+        },
     ))
 }
