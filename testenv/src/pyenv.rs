@@ -83,7 +83,11 @@ fn base_identity() -> Result<String, ProvisionError> {
     let first = probe();
     if !matches!(&first, Ok(o) if o.status.success()) {
         let detail = match &first {
-            Ok(o) => format!("it failed: {}", String::from_utf8_lossy(&o.stderr).trim()),
+            Ok(o) => format!(
+                "`{BASE}` exited with {}: {}",
+                o.status,
+                String::from_utf8_lossy(&o.stderr).trim()
+            ),
             Err(e) => e.to_string(),
         };
         apt::ensure("the Python checks", "python3", || {
@@ -91,7 +95,9 @@ fn base_identity() -> Result<String, ProvisionError> {
         })
         .map_err(|e| match e {
             ProvisionError::NotRoot { .. } => ProvisionError::PythonAbsent { detail },
-            other => other,
+            apt => ProvisionError::PythonAbsent {
+                detail: format!("{detail}; and, as root: {apt}"),
+            },
         })?;
     }
     let out = probe().map_err(|e| ProvisionError::PythonAbsent {
@@ -115,9 +121,16 @@ fn create_venv(dir: &Path) -> Result<(), ProvisionError> {
     let ran = attempt()?;
     if !ran.ok && root::is_root() {
         // Debian's python3 ships `venv` and `ensurepip` in a separate package.
-        return apt::ensure("python3 -m venv", "python3-venv", || {
+        return match apt::ensure("python3 -m venv", "python3-venv", || {
             attempt().map(|r| r.ok).unwrap_or(false)
-        });
+        }) {
+            Err(apt @ ProvisionError::AptInstall { .. }) => Err(ProvisionError::VenvModuleAbsent {
+                python: BASE.to_string(),
+                dir: dir.to_path_buf(),
+                output: format!("{}\nand, as root: {apt}", ran.tail),
+            }),
+            other => other,
+        };
     }
     if ran.ok {
         return Ok(());
