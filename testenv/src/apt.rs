@@ -5,8 +5,8 @@ use crate::{lock, root, run, target_dir, ProvisionError};
 use std::process::Command;
 
 /// Makes sure Debian's `package` is installed for `what`, judged by `present` (run before and
-/// after installing). As root runs `apt-get install`, with `apt-get update` first only when
-/// the package lists do not know the package yet.
+/// after installing). As root runs `apt-get install`, and when that fails `apt-get update`
+/// and a second try (the package lists may be missing or out of date on a fresh machine).
 pub fn ensure(what: &str, package: &str, present: impl Fn() -> bool) -> Result<(), ProvisionError> {
     if present() {
         return Ok(());
@@ -17,7 +17,7 @@ pub fn ensure(what: &str, package: &str, present: impl Fn() -> bool) -> Result<(
             package: package.to_string(),
         });
     }
-    // One test process at a time (apt's own lock would fail the others instead of waiting).
+    // One test process at a time: the next one finds the package installed.
     let _lock = lock::exclusive(&target_dir().join("apt.lock"))?;
     if present() {
         return Ok(());

@@ -23,9 +23,10 @@ pub(crate) fn hex(parts: &[&[u8]]) -> String {
 mod tests {
     #[test]
     fn known_value_and_part_boundaries() {
-        // FNV-1a 64 of "a" is af63dc4c8601ec8c; one part adds the separator byte.
+        // FNV-1a 64 of the bytes "a", 0xff (one part and its separator), as the reference
+        // algorithm computes it (of "a" alone it is af63dc4c8601ec8c).
+        assert_eq!(super::hex(&[b"a"]), "089bc907b544c769");
         assert_ne!(super::hex(&[b"ab", b"c"]), super::hex(&[b"a", b"bc"]));
-        assert_eq!(super::hex(&[b"x"]), super::hex(&[b"x"]));
         assert_ne!(super::hex(&[b"x"]), super::hex(&[b"y"]));
     }
 }
