@@ -33,6 +33,7 @@
 //! ```
 
 mod arm;
+mod disturbance;
 mod dynamics;
 mod error;
 mod frames;
@@ -43,6 +44,7 @@ mod toml_read;
 mod validate;
 
 pub use arm::Arm;
+pub use disturbance::{smooth_sign, Disturbance};
 pub use dynamics::SINGULAR_SIN_Q2;
 pub use error::{IkError, ParamError};
 pub use frames::{frame_a_to_b, frame_b_to_a};

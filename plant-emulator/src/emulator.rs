@@ -3,7 +3,6 @@
 //! applied with zero-order hold, brake on `safe_stop`.
 
 use crate::dc_motor::DcMotor;
-use crate::disturbance::Disturbance;
 use crate::dual_worm::DualWormEmulator;
 use crate::encoder::Encoder;
 use crate::friction::JointFriction;
@@ -42,7 +41,7 @@ impl EmulatedArm {
         };
         let loads = Loads::new(
             p.friction.as_ref().map(JointFriction::from_config),
-            p.disturbance.as_ref().map(Disturbance::from_config),
+            p.disturbance.as_ref().map(scenarios::DisturbanceConfig::model),
             motors,
         );
         let plant = RigidArm::new(&s.arm, p.initial_q, p.initial_dq, p.substeps).with_loads(loads);

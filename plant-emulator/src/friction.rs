@@ -12,18 +12,7 @@ pub struct JointFriction {
     eps: f64,
 }
 
-/// sign(v) as tanh(v / eps); the hard sign for eps = 0.
-pub fn smooth_sign(v: f64, eps: f64) -> f64 {
-    if eps > 0.0 {
-        (v / eps).tanh()
-    } else if v > 0.0 {
-        1.0
-    } else if v < 0.0 {
-        -1.0
-    } else {
-        0.0
-    }
-}
+pub use arm_model::smooth_sign;
 
 impl JointFriction {
     /// From the scenario's `[plant.friction]`.

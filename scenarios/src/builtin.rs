@@ -1,32 +1,10 @@
-//! The scenario and arm files shipped in `scenarios/`, embedded into every binary.
+//! The scenario and arm files shipped in `scenarios/`, embedded into every binary (the
+//! scenario list is generated from the folder by `build.rs`: a new file is a new scenario).
 
 /// Name of the scenario `armloop run` uses without `--scenario`.
 pub const DEFAULT_SCENARIO: &str = "default";
 
-/// (name, TOML text) of every shipped scenario.
-pub const BUILTIN_SCENARIOS: &[(&str, &str)] = &[
-    ("default", include_str!("../default.toml")),
-    ("microbox-method1", include_str!("../microbox-method1.toml")),
-    ("microbox-method2", include_str!("../microbox-method2.toml")),
-    ("microbox-method3", include_str!("../microbox-method3.toml")),
-    ("microbox-steps", include_str!("../microbox-steps.toml")),
-    (
-        "microbox-wob-literal-frictionless",
-        include_str!("../microbox-wob-literal-frictionless.toml"),
-    ),
-    ("suresh-pid", include_str!("../suresh-pid.toml")),
-    (
-        "suresh-pid-nominal",
-        include_str!("../suresh-pid-nominal.toml"),
-    ),
-    ("suresh-matsuoka", include_str!("../suresh-matsuoka.toml")),
-    ("reedman-pointer", include_str!("../reedman-pointer.toml")),
-    ("reedman-tangent", include_str!("../reedman-tangent.toml")),
-    (
-        "reedman-single-worm",
-        include_str!("../reedman-single-worm.toml"),
-    ),
-];
+include!(concat!(env!("OUT_DIR"), "/builtin_scenarios.rs"));
 
 /// (name, TOML text) of every shipped arm preset (`arm = "builtin:<name>"`).
 pub const BUILTIN_ARMS: &[(&str, &str)] = &[

@@ -1,7 +1,7 @@
 //! `[safety]`: the controller-side watchdog's limits, with defaults chosen for this host.
 
 use crate::error::ScenarioError;
-use crate::validate::invalid;
+use crate::checks::invalid;
 use serde::{Deserialize, Serialize};
 
 /// `[safety]`.

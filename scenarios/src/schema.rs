@@ -1,15 +1,13 @@
 //! The scenario schema: one complete experiment (arm, timing, real-time set-up, law,
 //! trajectory, plant), as read from TOML and as written back resolved into a run folder.
 
-use crate::law_config::{
-    ActuatorConfig, CtPdConfig, CtPidConfig, DisturbanceConfig, Method2Config, Method3Config,
-};
+use crate::guided_path::GuidedCircleConfig;
+use crate::law_config::{ActuatorConfig, DisturbanceConfig};
+use crate::operator_config::OperatorConfig;
 use crate::plant_parts::{AngleFrame, FrictionConfig, MotorConfig, NoiseConfig};
-use crate::reedman_config::{
-    DualWormPlantConfig, GuidedCircleConfig, OperatorConfig, ReedmanConfig,
-};
 use crate::trajectory_config::{MatsuokaConfig, SureshCircleConfig, XyStepsConfig};
-use arm_model::{ArmParams, Elbow};
+use crate::worm_plant::DualWormPlantConfig;
+use arm_model::ArmParams;
 use armloop_rt::RtRequest;
 use serde::{Deserialize, Serialize};
 
@@ -35,10 +33,17 @@ pub struct Scenario {
     /// Real-time set-up of each daemon.
     #[serde(default)]
     pub rt: RtSection,
-    /// The control law and its settings.
+    /// The control law's name, the velocity estimator and the actuator interface.
     pub controller: ControllerConfig,
-    /// The reference the law tracks.
-    pub trajectory: TrajectoryConfig,
+    /// `[law]`: the settings of the law `controller.law` names, kept as TOML: the law
+    /// deserializes and validates its own table (the controller's law registry), so this
+    /// crate depends on no law.
+    #[serde(default, skip_serializing_if = "toml::Table::is_empty")]
+    pub law: toml::Table,
+    /// The time reference a tracking law follows (absent: none, e.g. a hold law); 000's
+    /// guided circle is a path the user's force advances, read by its law and its operator.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub trajectory: Option<TrajectoryConfig>,
     /// The emulated plant.
     pub plant: PlantConfig,
     /// Watchdog limits.
@@ -157,68 +162,18 @@ fn default_plant_rt() -> RtRequest {
     }
 }
 
-/// Which control law the controller runs.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum LawKind {
-    /// 002 Method 1: inverse kinematics + independent joint PD with acceleration feed-forward.
-    Method1,
-    /// 002 Method 2: Direct Cartesian, F_ref = M_x a, tau = J^T F_ref (printed or exact).
-    Method2,
-    /// 002 Method 3: Direct Cartesian + workspace observer (scalar M_n or M_x(q)).
-    Method3,
-    /// 001 eq. (13): computed-torque PID on the nominal model.
-    CtPid,
-    /// 001: computed-torque "simple PD" tracking the Matsuoka oscillator (or any reference).
-    CtPdMatsuoka,
-    /// 000: guided motion on the dual-worm arm (eqs. (1), (2), (14)-(21), the pointer);
-    /// needs `[controller.reedman]`, a `guided_circle` trajectory and a worm-driven plant.
-    ReedmanGuided,
-}
-
-/// `[controller]`.
+/// `[controller]`: which law runs (its settings are the top-level `[law]` table), how joint
+/// velocity is estimated, and what the controller commands.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ControllerConfig {
-    /// The law.
-    pub law: LawKind,
+    /// The law's name, as the controller's law registry knows it (e.g. "method1").
+    pub law: String,
     /// How joint velocity is estimated from the encoders.
     pub velocity: VelocityEstimatorConfig,
-    /// Settings of `law = "method1"`.
-    #[serde(default)]
-    pub method1: Option<Method1Config>,
-    /// Settings of `law = "method2"`.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub method2: Option<Method2Config>,
-    /// Settings of `law = "method3"`.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub method3: Option<Method3Config>,
-    /// Settings of `law = "ct_pid"`.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub ct_pid: Option<CtPidConfig>,
-    /// Settings of `law = "ct_pd_matsuoka"`.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub ct_pd_matsuoka: Option<CtPdConfig>,
     /// What the controller commands (joint torques unless the rig takes motor currents).
     #[serde(default)]
     pub actuator: ActuatorConfig,
-    /// Settings of `law = "reedman_guided"` (000).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub reedman: Option<ReedmanConfig>,
-}
-
-impl ControllerConfig {
-    /// The IK branch of the law (Method 2/3 need none: positive).
-    pub fn elbow(&self) -> Elbow {
-        match self.law {
-            LawKind::Method1 => self.method1.as_ref().map(|m| m.elbow),
-            LawKind::CtPid => self.ct_pid.as_ref().map(|m| m.elbow),
-            LawKind::CtPdMatsuoka => self.ct_pd_matsuoka.as_ref().map(|m| m.elbow),
-            LawKind::ReedmanGuided => self.reedman.as_ref().map(|m| m.elbow),
-            LawKind::Method2 | LawKind::Method3 => None,
-        }
-        .unwrap_or(Elbow::Positive)
-    }
 }
 
 /// `[controller.velocity]`: the joint-velocity estimator (SEEDS-SPEC §3.3).
@@ -248,27 +203,6 @@ impl VelocityEstimatorConfig {
             Self::Observer { bandwidth_hz } => format!("observer({bandwidth_hz} Hz)"),
         }
     }
-}
-
-/// `[controller.method1]`: 002 eqs. (3.1)-(3.4) and Method 1.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Method1Config {
-    /// K_p (1/s^2).
-    pub kp: f64,
-    /// K_d (1/s).
-    pub kd: f64,
-    /// IK branch.
-    #[serde(default = "default_elbow")]
-    pub elbow: Elbow,
-    /// Independent joints (the paper's Method 1 puts no M, V in the law): tau_n = J_n u_n with
-    /// these constant nominal joint inertias (kg m^2). Absent: tau = M(q) u + C q' + G.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub nominal_inertia: Option<[f64; 2]>,
-}
-
-fn default_elbow() -> Elbow {
-    Elbow::Positive
 }
 
 /// `[trajectory]`: the reference.
@@ -308,6 +242,13 @@ pub enum PlantModel {
     DualWormArm,
     /// The single-worm baseline (one worm per joint, ordinary backlash) of the same rig.
     SingleWormArm,
+}
+
+impl PlantModel {
+    /// True for the worm-driven rigs of 000: they take worm motor torques, not joint torques.
+    pub fn worm_driven(self) -> bool {
+        matches!(self, Self::DualWormArm | Self::SingleWormArm)
+    }
 }
 
 /// `[plant]`.

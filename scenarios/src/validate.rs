@@ -1,13 +1,18 @@
-//! Loading a scenario: TOML → arm resolution → typed schema → value checks. Every error names
-//! the file, the field and what is allowed; a scenario that loads is safe to start.
+//! Loading a scenario: TOML → arm resolution → typed schema → value checks of the common
+//! sections (timing, real-time set-up, controller interface, trajectory, plant, safety). Every
+//! error names the file, the field and what is allowed. The `[law]` table is the law's own:
+//! the controller's law registry deserializes and checks it (see [`Scenario::law_settings`]).
 
 use crate::builtin::{builtin_arm, builtin_scenario};
-pub(crate) use crate::checks::invalid;
+use crate::checks::invalid;
 use crate::error::ScenarioError;
+use crate::checks::positive;
+use crate::law_config::ActuatorConfig;
+use crate::plant_parts::AngleFrame;
 use crate::schema::{
-    ControllerConfig, LawKind, PlantConfig, Scenario, TimingConfig, TrajectoryConfig,
-    VelocityEstimatorConfig,
+    ControllerConfig, Scenario, TimingConfig, TrajectoryConfig, VelocityEstimatorConfig,
 };
+use arm_model::{frame_b_to_a, Vec2};
 use arm_model::ArmParams;
 use std::path::Path;
 
@@ -64,6 +69,7 @@ impl Scenario {
             reason: e.to_string(),
         })?;
         table.insert("arm".to_string(), arm_value);
+        refuse_old_law_tables(&table, file)?;
         let scenario: Scenario =
             toml::Value::Table(table)
                 .try_into()
@@ -71,9 +77,24 @@ impl Scenario {
                     file: file.to_string(),
                     reason: one_line(&e.to_string()),
                 })?;
-        let scenario = crate::validate_parts::to_frame_a(scenario);
+        let scenario = to_frame_a(scenario);
         scenario.validate(file)?;
         Ok(scenario)
+    }
+
+    /// The `[law]` table as the law's settings type `T` (the controller's law registry calls
+    /// this for the law `controller.law` names); a wrong or unknown key names `law`.
+    pub fn law_settings<T: serde::de::DeserializeOwned>(&self, file: &str) -> Result<T, ScenarioError> {
+        toml::Value::Table(self.law.clone())
+            .try_into()
+            .map_err(|e: toml::de::Error| ScenarioError::Syntax {
+                file: file.to_string(),
+                reason: format!(
+                    "[law] (the settings of law = \"{}\"): {}",
+                    self.controller.law,
+                    one_line(e.message())
+                ),
+            })
     }
 
     /// The resolved scenario as a self-contained TOML file.
@@ -103,10 +124,21 @@ impl Scenario {
         })?;
         validate_timing(&self.timing, file)?;
         validate_controller(&self.controller, file)?;
-        validate_trajectory(&self.trajectory, file)?;
-        validate_plant(&self.plant, file)?;
-        crate::validate_parts::validate_plant_parts(self, file)?;
-        crate::reedman_config::validate_scenario(self, file)?;
+        if let Some(t) = &self.trajectory {
+            crate::trajectory_checks::validate_trajectory(t, file)?;
+        }
+        let timed = matches!(&self.trajectory, Some(t) if !matches!(t, TrajectoryConfig::GuidedCircle(_)));
+        if !timed && self.timing.duration_s.is_none() {
+            return Err(invalid(
+                file,
+                "timing.duration_s",
+                "missing",
+                "without a time trajectory (none, or a guided path the user paces) the run has no length in time: give it in s",
+            ));
+        }
+        crate::plant_checks::validate_plant(&self.plant, file)?;
+        crate::plant_checks::validate_plant_parts(self, file)?;
+        crate::guided_path::validate_worm_rig(self, file)?;
         self.safety.validate(file)?;
         for (who, rt) in [
             ("rt.controller", &self.rt.controller),
@@ -171,14 +203,6 @@ fn resolve_arm(v: toml::Value, file: &str, base: &Path) -> Result<ArmParams, Sce
     }
 }
 
-fn finite_positive(file: &str, field: &str, v: f64, allowed: &str) -> Result<(), ScenarioError> {
-    if v.is_finite() && v > 0.0 {
-        Ok(())
-    } else {
-        Err(invalid(file, field, v, allowed))
-    }
-}
-
 fn validate_timing(t: &TimingConfig, file: &str) -> Result<(), ScenarioError> {
     if !(100..=10_000).contains(&t.period_us) {
         return Err(invalid(
@@ -227,119 +251,76 @@ fn validate_timing(t: &TimingConfig, file: &str) -> Result<(), ScenarioError> {
     Ok(())
 }
 
-fn validate_controller(c: &ControllerConfig, file: &str) -> Result<(), ScenarioError> {
-    match c.law {
-        LawKind::Method1 => {
-            let m = c.method1.as_ref().ok_or_else(|| {
-                invalid(
-                    file,
-                    "controller.method1",
-                    "missing",
-                    "law = \"method1\" needs a [controller.method1] table with kp and kd",
-                )
-            })?;
-            finite_positive(
-                file,
-                "controller.method1.kp",
-                m.kp,
-                "must be a finite number > 0 (1/s^2)",
-            )?;
-            finite_positive(
-                file,
-                "controller.method1.kd",
-                m.kd,
-                "must be a finite number > 0 (1/s)",
-            )?;
-            crate::validate_parts::method1_extras(m, file)?;
-        }
-        _ => crate::validate_parts::validate_law(c, file)?,
-    }
-    crate::validate_parts::validate_estimator_and_actuator(c, file)?;
-    if let VelocityEstimatorConfig::FilteredDifference { cutoff_hz } = c.velocity {
-        finite_positive(
-            file,
-            "controller.velocity.cutoff_hz",
-            cutoff_hz,
-            "must be a finite number > 0 Hz",
-        )?;
-    }
-    Ok(())
-}
+/// The keys `[controller]` has; any other table under it is a law's settings in the shape
+/// before the `[law]` table.
+const CONTROLLER_KEYS: [&str; 3] = ["law", "velocity", "actuator"];
 
-fn validate_trajectory(t: &TrajectoryConfig, file: &str) -> Result<(), ScenarioError> {
-    match t {
-        TrajectoryConfig::MicroboxEllipse {
-            center,
-            semi_axes,
-            hold_s,
-        } => {
-            if !center.iter().all(|v| v.is_finite()) {
-                return Err(invalid(
-                    file,
-                    "trajectory.center",
-                    format!("{center:?}"),
-                    "must be finite (m)",
-                ));
-            }
-            for (i, a) in semi_axes.iter().enumerate() {
-                finite_positive(
-                    file,
-                    &format!("trajectory.semi_axes[{i}]"),
-                    *a,
-                    "must be a finite number > 0 m",
-                )?;
-            }
-            if !(hold_s.is_finite() && *hold_s >= 0.0) {
-                return Err(invalid(file, "trajectory.hold_s", hold_s, "must be >= 0 s"));
-            }
-        }
-        _ => crate::validate_parts::validate_trajectory(t, file)?,
-    }
-    Ok(())
-}
-
-fn validate_plant(p: &PlantConfig, file: &str) -> Result<(), ScenarioError> {
-    if !p
-        .initial_q
-        .iter()
-        .chain(p.initial_dq.iter())
-        .all(|v| v.is_finite())
-    {
-        return Err(invalid(
-            file,
-            "plant.initial_q/initial_dq",
-            format!("{:?} {:?}", p.initial_q, p.initial_dq),
-            "must be finite",
-        ));
-    }
-    if !(1..=1000).contains(&p.substeps) {
-        return Err(invalid(
-            file,
-            "plant.substeps",
-            p.substeps,
-            "must be 1..=1000",
-        ));
-    }
-    if p.encoder_counts_per_rev < 4 {
-        return Err(invalid(
-            file,
-            "plant.encoder_counts_per_rev",
-            p.encoder_counts_per_rev,
-            "must be >= 4 counts per revolution",
-        ));
-    }
-    if let Some(n) = p.command_timeout_periods {
-        if !(1..=1000).contains(&n) {
+/// A file in the old shape (`[controller.<law>]`) gets one error naming the new key.
+fn refuse_old_law_tables(table: &toml::Table, file: &str) -> Result<(), ScenarioError> {
+    let Some(toml::Value::Table(c)) = table.get("controller") else {
+        return Ok(());
+    };
+    for (key, value) in c {
+        if value.is_table() && !CONTROLLER_KEYS.contains(&key.as_str()) {
             return Err(invalid(
                 file,
-                "plant.command_timeout_periods",
-                n,
-                "must be 1..=1000 periods",
+                &format!("controller.{key}"),
+                "a table",
+                &format!(
+                    "a law's settings now live in the top-level [law] table: move the keys of [controller.{key}] to [law] (its sub-tables to [law.<name>]) and keep law = \"...\" in [controller]"
+                ),
             ));
         }
     }
     Ok(())
 }
+
+fn validate_controller(c: &ControllerConfig, file: &str) -> Result<(), ScenarioError> {
+    if c.law.trim().is_empty() {
+        return Err(invalid(file, "controller.law", "\"\"", "name a law (e.g. \"method1\")"));
+    }
+    match c.velocity {
+        VelocityEstimatorConfig::Observer { bandwidth_hz } => {
+            positive(file, "controller.velocity.bandwidth_hz", bandwidth_hz, "Hz")?
+        }
+        VelocityEstimatorConfig::FilteredDifference { cutoff_hz } => {
+            positive(file, "controller.velocity.cutoff_hz", cutoff_hz, "Hz")?
+        }
+        _ => {}
+    }
+    if let ActuatorConfig::MotorCurrent {
+        torque_constant,
+        gear_ratio,
+    } = c.actuator
+    {
+        positive(
+            file,
+            "controller.actuator.torque_constant",
+            torque_constant,
+            "N m/A",
+        )?;
+        positive(file, "controller.actuator.gear_ratio", gear_ratio, "")?;
+    }
+    Ok(())
+}
+
+/// Converts every angle written in frame B to frame A (SEEDS-SPEC §0.1), once, at load.
+fn to_frame_a(mut s: Scenario) -> Scenario {
+    if s.plant.initial_q_frame == AngleFrame::B {
+        let q = frame_b_to_a(Vec2::new(s.plant.initial_q[0], s.plant.initial_q[1]));
+        s.plant.initial_q = [q[0], q[1]];
+        s.plant.initial_q_frame = AngleFrame::A;
+    }
+    if let Some(TrajectoryConfig::Matsuoka(m)) = &mut s.trajectory {
+        if m.center_frame == AngleFrame::B {
+            let q = frame_b_to_a(Vec2::new(m.center[0], m.center[1]));
+            m.center = [q[0], q[1]];
+            m.center_frame = AngleFrame::A;
+        }
+    }
+    s
+}
+
 
 #[cfg(test)]
 mod tests {
@@ -398,9 +379,30 @@ mod tests {
     }
 
     #[test]
-    fn negative_gains_are_refused() {
-        let e = with("kp = 6000.0", "kp = -1.0").unwrap_err().to_string();
-        assert!(e.contains("controller.method1.kp"), "{e}");
+    fn a_law_table_in_the_old_shape_gets_one_error_naming_the_new_key() {
+        let e = with("[law]", "[controller.method1]").unwrap_err().to_string();
+        assert!(
+            e.contains("bad.toml")
+                && e.contains("controller.method1")
+                && e.contains("top-level [law] table"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn the_law_table_reaches_the_law_as_written() {
+        #[derive(serde::Deserialize)]
+        #[serde(deny_unknown_fields)]
+        struct Gains {
+            #[allow(dead_code)]
+            kp: f64,
+        }
+        let s = Scenario::builtin("default").unwrap();
+        assert_eq!(s.controller.law, "method1");
+        let e = s.law_settings::<Gains>("x.toml");
+        assert!(e.is_err(), "unknown keys (kd, elbow) are the law's to refuse");
+        let text = with("kp = 6000.0", "kp = -1.0").unwrap().law["kp"].clone();
+        assert_eq!(text.as_float(), Some(-1.0), "the scenario crate does not judge law values");
     }
 
     #[test]
