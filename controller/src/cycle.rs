@@ -1,9 +1,11 @@
 //! One controller cycle as plain logic: sensor frame in, command out. The daemon's loop and
-//! the offline simulator both run exactly this; it allocates nothing.
+//! the offline simulator both run exactly this; it allocates nothing. The cycle holds the law
+//! as a [`ControlLaw`] built at start and knows none by name: the law's demand, its stop
+//! policy and whether it watches the handle are the law's declarations.
 
 use crate::actuator::Actuator;
 use crate::deadline::DeadlinePolicy;
-use crate::laws::{Law, LawError, LawInput};
+use crate::laws::{Command, ControlLaw, Demand, LawContext, LawError, Measurement, StopPolicy};
 use crate::limits::Limits;
 use crate::safety::{SensorVerdict, SensorWatchdog};
 use crate::trajectory::Reference;
@@ -11,94 +13,18 @@ use crate::trajectory::Trajectory;
 use crate::velocity::VelocityEstimator;
 use crate::watchdog::{HandleLimits, LawCheck, Permission, Watchdog, WatchdogConfig};
 use arm_model::{Arm, Vec2};
-use armloop_rt::{Event, EventLog};
-use ipc_types::{command_flags, sensor_status, CommandMode, SensorFrame};
-use scenarios::Scenario;
+use armloop_rt::{Event, EventLog, Fault};
+use ipc_types::{sensor_status, SensorFrame};
+use scenarios::{Scenario, ScenarioError};
 
-/// What one cycle decided, and what telemetry records of it.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct CycleOutput {
-    /// Joint torques to command (N m); zero when braking.
-    pub tau: Vec2,
-    /// How the command frame's actuation reads (joint torques or motor currents).
-    pub mode: CommandMode,
-    /// Motor values for [`CommandMode::MotorCurrent`] (A) or [`CommandMode::MotorTorque`]
-    /// (N m), else zero.
-    pub motor: [f64; 4],
-    /// The direction the user should push the handle (unit vector; zero: none), for 000.
-    pub pointer: [f64; 2],
-    /// [`command_flags`] to send.
-    pub flags: u32,
-    /// Measured joint angles used (rad).
-    pub q: Vec2,
-    /// Estimated joint velocities (rad/s).
-    pub dq: Vec2,
-    /// Joint reference (rad).
-    pub q_ref: Vec2,
-    /// Measured tip position (m).
-    pub x: Vec2,
-    /// Reference tip position (m).
-    pub x_ref: Vec2,
-    /// Sequence number of the sensor frame used (0 = none yet).
-    pub sensor_sequence: u64,
-    /// Status bits of that frame.
-    pub sensor_status: u32,
-    /// Sample time of that frame (ns).
-    pub sensor_sample_ns: u64,
-    /// Plant-side round trip that frame reported (ns).
-    pub round_trip_ns: u64,
-    /// True if the frame was new this cycle.
-    pub fresh: bool,
-}
-
-impl CycleOutput {
-    /// The command frame of this cycle: sequence `sequence`, sampled at `sample_ns`, echoing
-    /// the sensor frame it used. The caller sets the publish time (and its sender pid).
-    pub fn command(&self, sequence: u64, sample_ns: u64) -> ipc_types::CommandFrame {
-        let mut cmd = ipc_types::CommandFrame::zeroed();
-        cmd.header.sequence = sequence;
-        cmd.header.sample_time_ns = sample_ns;
-        cmd.header.echo_sequence = self.sensor_sequence;
-        cmd.header.echo_sample_time_ns = self.sensor_sample_ns;
-        cmd.flags = self.flags;
-        cmd.tau = [self.tau[0], self.tau[1]];
-        cmd.mode = self.mode as u32;
-        cmd.motor = self.motor;
-        cmd.pointer = self.pointer;
-        cmd
-    }
-
-    /// The telemetry frame of this cycle: everything the cycle decided, at scenario time
-    /// `t_s`, cycle `index` released at `release_ns`. The caller adds the timing figures and
-    /// the header's sequence and publish time.
-    pub fn telemetry(&self, t_s: f64, index: u64, release_ns: u64) -> ipc_types::TelemetryFrame {
-        let mut tf = ipc_types::TelemetryFrame::zeroed();
-        tf.header.sample_time_ns = release_ns;
-        tf.header.echo_sequence = self.sensor_sequence;
-        tf.header.echo_sample_time_ns = self.sensor_sample_ns;
-        tf.cycle = index;
-        tf.release_ns = release_ns;
-        tf.round_trip_ns = self.round_trip_ns;
-        tf.t_s = t_s;
-        tf.q = [self.q[0], self.q[1]];
-        tf.dq = [self.dq[0], self.dq[1]];
-        tf.q_ref = [self.q_ref[0], self.q_ref[1]];
-        tf.x = [self.x[0], self.x[1]];
-        tf.x_ref = [self.x_ref[0], self.x_ref[1]];
-        tf.tau = [self.tau[0], self.tau[1]];
-        tf.sensor_sequence = self.sensor_sequence;
-        tf.sensor_status = self.sensor_status;
-        tf.command_flags = self.flags;
-        tf
-    }
-}
+pub use crate::cycle_output::CycleOutput;
 
 /// The controller's state across cycles.
-#[derive(Debug, Clone)]
+#[derive(Debug)]
 pub struct ControllerCycle {
     arm: Arm,
-    law: Law,
-    trajectory: Trajectory,
+    law: Box<dyn ControlLaw>,
+    trajectory: Option<Trajectory>,
     actuator: Actuator,
     estimator: VelocityEstimator,
     watchdog: Watchdog,
@@ -113,39 +39,55 @@ pub struct ControllerCycle {
     fault_hold: Option<(f64, Vec2)>,
     last: Option<SensorFrame>,
     last_used_sequence: u64,
-    law_fault: bool,
-    law_fault_kind: &'static str,
+    /// The tip reference of the last command (telemetry when a law without a time
+    /// trajectory is not stepped).
+    last_x_ref: Vec2,
+    law_fault: Option<Fault>,
 }
 
 impl ControllerCycle {
-    /// The controller a scenario describes. `None` if its law table is missing (validation
-    /// reports that before anything starts).
-    pub fn from_scenario(s: &Scenario) -> Option<Self> {
-        let arm = Arm::new(&s.arm);
-        let law = Law::from_scenario(s, &arm)?;
-        Some(Self {
+    /// The controller a scenario describes, its law built by the registry (messages name the
+    /// scenario by its name; [`crate::runtime::check_scenario`] names the file).
+    pub fn from_scenario(s: &Scenario) -> Result<Self, ScenarioError> {
+        let law = crate::laws::build(s, &format!("scenario {}", s.name))?;
+        Ok(Self::with_law(s, law))
+    }
+
+    /// The controller of scenario `s` running `law` (any [`ControlLaw`], e.g. one defined
+    /// outside this crate); the scenario's `controller.law` is not looked at.
+    pub fn with_law(s: &Scenario, law: Box<dyn ControlLaw>) -> Self {
+        let mut watchdog = watchdog_config(&s.safety, s.timing.period_ns());
+        if law.watches_handle() {
+            watchdog.handle = None;
+        }
+        Self {
             law,
-            trajectory: Trajectory::from_config(&s.trajectory),
+            trajectory: s.trajectory.as_ref().and_then(Trajectory::from_config),
             actuator: Actuator::new(&s.controller.actuator),
             estimator: VelocityEstimator::new(&s.controller.velocity),
-            watchdog: Watchdog::new(&watchdog_config(&s.safety, s.timing.period_ns())),
+            watchdog: Watchdog::new(&watchdog),
             period_s: s.timing.period_ns() as f64 * 1e-9,
             ref_time_s: 0.0,
             last_t_s: None,
             hold_before_brake_s: s.safety.hold_before_brake_s,
             tau_max: s.safety.limits.tau_max,
             fault_hold: None,
-            arm,
+            arm: Arm::new(&s.arm),
             last: None,
             last_used_sequence: 0,
-            law_fault: false,
-            law_fault_kind: "reference_unreachable",
-        })
+            last_x_ref: Vec2::zeros(),
+            law_fault: None,
+        }
     }
 
-    /// The trajectory.
-    pub fn trajectory(&self) -> &Trajectory {
-        &self.trajectory
+    /// The time trajectory (`None`: the law follows none).
+    pub fn trajectory(&self) -> Option<&Trajectory> {
+        self.trajectory.as_ref()
+    }
+
+    /// The law.
+    pub fn law(&self) -> &dyn ControlLaw {
+        self.law.as_ref()
     }
 
     /// The law's name.
@@ -205,12 +147,13 @@ impl ControllerCycle {
     }
 
     /// The latched fault, if any.
+    pub fn latched(&self) -> Option<Fault> {
+        self.law_fault.or(self.watchdog.fault())
+    }
+
+    /// The latched fault's report name, if any ([`Fault::as_str`]).
     pub fn fault(&self) -> Option<&'static str> {
-        if self.law_fault {
-            Some(self.law_fault_kind)
-        } else {
-            self.watchdog.fault()
-        }
+        self.latched().map(Fault::as_str)
     }
 
     /// Runs one cycle at scenario time `t_s` with the newest frame received (if any).
@@ -252,134 +195,73 @@ impl ControllerCycle {
         if permission == Permission::Run {
             self.ref_time_s += dt;
         }
-        let mut reference = self.trajectory.sample(self.ref_time_s);
-        if permission == Permission::Hold {
-            reference = at_rest(reference);
-        }
-        let x_ref = reference.tip(&self.arm);
+        let reference = self.trajectory.as_mut().map(|t| {
+            let r = t.sample(self.ref_time_s);
+            if permission == Permission::Hold {
+                at_rest(r)
+            } else {
+                r
+            }
+        });
+        let x_ref = reference
+            .map(|r| r.tip(&self.arm))
+            .unwrap_or(self.last_x_ref);
         let Some(used) = self.last else {
             return self.braking(Vec2::zeros(), x_ref, None, fresh);
         };
         let q = Vec2::new(used.q[0], used.q[1]);
-        if verdict == SensorVerdict::Fault || permission == Permission::Brake || self.law_fault {
-            return self.safe_stop(t_s, q, x_ref, &used, fresh);
+        if verdict == SensorVerdict::Fault
+            || permission == Permission::Brake
+            || self.law_fault.is_some()
+        {
+            return self.safe_stop(t_s, q, x_ref, &used, fresh, events, now_ns);
         }
-        if let Law::ReedmanGuided(g) = &mut self.law {
-            // 000: the law reads the whole frame (gauges, currents, handle) and commands the
-            // worm motors; it holds by itself when the handle or eq. (1) says so.
-            let dq = self.estimator.estimate();
-            return match crate::laws::reedman::step_on_frame(
-                g,
-                &used,
-                dq,
-                self.period_s,
-                now_ns,
-                events,
-            ) {
-                Ok(o) => {
-                    let x = self.arm.forward(q);
-                    // The scenario's limits (angles, rates, tracking error); the joint-torque
-                    // limit sees zero, the worm motors are limited by the law itself.
-                    let error = (o.x_ref - x).norm();
-                    if self.watchdog.after_law(
-                        permission,
-                        &LawCheck {
-                            q,
-                            dq,
-                            tau: Vec2::zeros(),
-                            tracking_error_m: error,
-                        },
-                        now_ns,
-                        events,
-                    ) == Permission::Brake
-                    {
-                        return self.braking(q, o.x_ref, Some(&used), fresh);
-                    }
-                    CycleOutput {
-                        tau: Vec2::zeros(),
-                        mode: CommandMode::MotorTorque,
-                        motor: o.motor,
-                        pointer: [o.pointer[0], o.pointer[1]],
-                        flags: command_flags::ENABLE,
-                        q,
-                        dq,
-                        q_ref: o.q_ref,
-                        x,
-                        x_ref: o.x_ref,
-                        sensor_sequence: used.header.sequence,
-                        sensor_status: used.status,
-                        sensor_sample_ns: used.header.sample_time_ns,
-                        round_trip_ns: used.round_trip_ns,
-                        fresh,
-                    }
-                }
-                Err(_) => {
-                    self.law_fault = true;
-                    events.push(Event {
-                        t_ns: now_ns,
-                        source: "controller",
-                        kind: "limit_exceeded",
-                        reason: "the guided path left the workspace (IK failed); braking",
-                        value: t_s,
-                    });
-                    self.braking(q, x_ref, Some(&used), fresh)
-                }
-            };
-        }
-        let input = LawInput {
-            t_s,
-            q,
-            dq: self.estimator.estimate(),
-            reference,
+        let m = Measurement::decode(&used, t_s, self.estimator.estimate());
+        let result = {
+            let mut ctx = LawContext::new(now_ns, events);
+            self.law
+                .step(&m, reference.as_ref(), self.period_s, &mut ctx)
         };
-        match self.law.step(&input, self.period_s) {
-            Ok(out) => {
+        match result {
+            Ok(cmd) => {
+                self.last_x_ref = cmd.x_ref;
                 let x = self.arm.forward(q);
-                let error = (x_ref - x).norm();
                 let check = LawCheck {
                     q,
-                    dq: input.dq,
-                    tau: out.tau,
-                    tracking_error_m: error,
+                    dq: m.dq,
+                    demand: cmd.demand,
+                    tracking_error_m: (cmd.x_ref - x).norm(),
                 };
                 if self.watchdog.after_law(permission, &check, now_ns, events) == Permission::Brake
                 {
-                    return self.safe_stop(t_s, q, x_ref, &used, fresh);
+                    return self.safe_stop(t_s, q, cmd.x_ref, &used, fresh, events, now_ns);
                 }
-                let act = self.actuator.command(out.tau);
-                CycleOutput {
-                    tau: out.tau,
-                    mode: act.mode,
-                    motor: act.motor,
-                    pointer: [0.0; 2],
-                    flags: command_flags::ENABLE,
-                    q,
-                    dq: input.dq,
-                    q_ref: out.q_ref,
-                    x,
-                    x_ref,
-                    sensor_sequence: used.header.sequence,
-                    sensor_status: used.status,
-                    sensor_sample_ns: used.header.sample_time_ns,
-                    round_trip_ns: used.round_trip_ns,
-                    fresh,
-                }
+                self.commanded(&cmd, &m, x, &used, fresh)
             }
             Err(e) => {
-                self.law_fault = true;
-                let reason = match e {
-                    LawError::Unreachable(_) => {
-                        "the reference left the workspace (IK failed); braking"
-                    }
-                    LawError::Singular { .. } => {
-                        self.law_fault_kind = "singular_pose";
-                        "a Cartesian law reached a singular pose (q2 = 0 or pi: no M_x); braking"
-                    }
+                let (fault, reason) = match e {
+                    LawError::Unreachable(_) => (
+                        Fault::ReferenceUnreachable,
+                        "the reference left the workspace (IK failed); braking",
+                    ),
+                    LawError::PathUnreachable(_) => (
+                        Fault::ReferenceUnreachable,
+                        "the guided path left the workspace (IK failed); braking",
+                    ),
+                    LawError::NoReference => (
+                        Fault::ReferenceUnreachable,
+                        "the law tracks a time reference and the scenario has none; braking",
+                    ),
+                    LawError::Singular { .. } => (
+                        Fault::SingularPose,
+                        "a Cartesian law reached a singular pose (q2 = 0 or pi: no M_x); braking",
+                    ),
                 };
+                self.law_fault = Some(fault);
                 events.push(Event {
                     t_ns: now_ns,
                     source: "controller",
-                    kind: "limit_exceeded",
+                    kind: Fault::LimitExceeded.as_str(),
                     reason,
                     value: t_s,
                 });
@@ -388,8 +270,29 @@ impl ControllerCycle {
         }
     }
 
-    /// After a latched fault: hold where the arm was for `hold_before_brake_s` if the sensors
-    /// are still trustworthy (torque clamped to the limits), then brake.
+    /// The output of a law's command `cmd` on measurement `m` (tip at `x`).
+    fn commanded(
+        &self,
+        cmd: &Command,
+        m: &Measurement,
+        x: Vec2,
+        used: &SensorFrame,
+        fresh: bool,
+    ) -> CycleOutput {
+        let base = CycleOutput::braking(Some(used), fresh, self.actuator.command(Vec2::zeros()))
+            .measured(m.q, m.dq, x)
+            .reference(cmd.q_ref, cmd.x_ref)
+            .pointer(cmd.pointer);
+        match cmd.demand {
+            Demand::JointTorque(tau) => base.joint_torque(tau, self.actuator.command(tau)),
+            Demand::MotorTorque(motor) => base.motor_torque(motor),
+        }
+    }
+
+    /// After a latched fault: by the law's stop policy, hold where the arm was for
+    /// `hold_before_brake_s` if the sensors are still trustworthy (joint torques clamped to
+    /// the limits), then brake; or brake at once.
+    #[allow(clippy::too_many_arguments)]
     fn safe_stop(
         &mut self,
         t_s: f64,
@@ -397,57 +300,47 @@ impl ControllerCycle {
         x_ref: Vec2,
         used: &SensorFrame,
         fresh: bool,
+        events: &mut EventLog,
+        now_ns: u64,
     ) -> CycleOutput {
-        let sensor_fault = matches!(
-            self.fault(),
-            Some("sensor_stale" | "invalid_frame" | "sequence_gap" | "plant_braked") | None
-        );
+        let sensor_fault = self.latched().is_none_or(Fault::sensors_untrustworthy);
         let (since, q_hold) = *self.fault_hold.get_or_insert((t_s, q));
-        // 000's worm-driven arm: its self-locking worms are the controlled stop; brake at once.
-        let self_locking = matches!(self.law, Law::ReedmanGuided(_));
-        if sensor_fault || self_locking || t_s - since >= self.hold_before_brake_s {
+        let brake_at_once = self.law.stop_policy() == StopPolicy::BrakeAtOnce;
+        if sensor_fault || brake_at_once || t_s - since >= self.hold_before_brake_s {
             return self.braking(q, x_ref, Some(used), fresh);
         }
-        let input = LawInput {
-            t_s,
-            q,
-            dq: self.estimator.estimate(),
-            reference: Reference::Joint(crate::joint_reference::JointRef {
-                q: q_hold,
-                dq: Vec2::zeros(),
-                ddq: Vec2::zeros(),
-            }),
+        let m = Measurement::decode(used, t_s, self.estimator.estimate());
+        let result = {
+            let mut ctx = LawContext::new(now_ns, events);
+            self.law.hold_at(&m, q_hold, self.period_s, &mut ctx)
         };
-        let Ok(out) = self.law.step(&input, self.period_s) else {
+        let Ok(cmd) = result else {
             return self.braking(q, x_ref, Some(used), fresh);
         };
-        let mut tau = out.tau;
-        if let Some(max) = self.tau_max {
-            for i in 0..2 {
-                tau[i] = tau[i].clamp(-max[i], max[i]);
-            }
-        }
-        if !tau.iter().all(|v| v.is_finite()) {
-            return self.braking(q, x_ref, Some(used), fresh);
-        }
-        let act = self.actuator.command(tau);
-        CycleOutput {
-            tau,
-            mode: act.mode,
-            motor: act.motor,
-            flags: command_flags::ENABLE,
-            q,
-            dq: input.dq,
+        let held = Command {
+            demand: match cmd.demand {
+                Demand::JointTorque(mut tau) => {
+                    if let Some(max) = self.tau_max {
+                        for i in 0..2 {
+                            tau[i] = tau[i].clamp(-max[i], max[i]);
+                        }
+                    }
+                    Demand::JointTorque(tau)
+                }
+                motor => motor,
+            },
+            pointer: Vec2::zeros(),
             q_ref: q_hold,
-            x: self.arm.forward(q),
             x_ref: self.arm.forward(q_hold),
-            pointer: [0.0; 2],
-            sensor_sequence: used.header.sequence,
-            sensor_status: used.status,
-            sensor_sample_ns: used.header.sample_time_ns,
-            round_trip_ns: used.round_trip_ns,
-            fresh,
+        };
+        let finite = match held.demand {
+            Demand::JointTorque(tau) => tau.iter().all(|v| v.is_finite()),
+            Demand::MotorTorque(motor) => motor.iter().all(|v| v.is_finite()),
+        };
+        if !finite {
+            return self.braking(q, x_ref, Some(used), fresh);
         }
+        self.commanded(&held, &m, self.arm.forward(q), used, fresh)
     }
 
     fn braking(
@@ -457,24 +350,9 @@ impl ControllerCycle {
         used: Option<&SensorFrame>,
         fresh: bool,
     ) -> CycleOutput {
-        let act = self.actuator.command(Vec2::zeros());
-        CycleOutput {
-            tau: Vec2::zeros(),
-            mode: act.mode,
-            motor: act.motor,
-            pointer: [0.0; 2],
-            flags: command_flags::BRAKE,
-            q,
-            dq: self.estimator.estimate(),
-            q_ref: q,
-            x: self.arm.forward(q),
-            x_ref,
-            sensor_sequence: used.map(|f| f.header.sequence).unwrap_or(0),
-            sensor_status: used.map(|f| f.status).unwrap_or(0),
-            sensor_sample_ns: used.map(|f| f.header.sample_time_ns).unwrap_or(0),
-            round_trip_ns: used.map(|f| f.round_trip_ns).unwrap_or(0),
-            fresh,
-        }
+        CycleOutput::braking(used, fresh, self.actuator.command(Vec2::zeros()))
+            .measured(q, self.estimator.estimate(), self.arm.forward(q))
+            .reference(q, x_ref)
     }
 }
 

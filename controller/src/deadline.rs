@@ -104,7 +104,7 @@ impl DeadlineWatch {
                 events.push(Event {
                     t_ns: now_ns,
                     source: "controller",
-                    kind: "deadline_fault",
+                    kind: armloop_rt::Fault::DeadlineFault.as_str(),
                     reason,
                     value: f64::from(value),
                 });

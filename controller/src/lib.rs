@@ -6,6 +6,7 @@
 pub mod actuator;
 pub mod alloc_guard;
 pub mod cycle;
+pub mod cycle_output;
 pub mod deadline;
 pub mod error;
 pub mod joint_reference;

@@ -1,6 +1,10 @@
-//! Scenario limits every law passes through: joint position, joint velocity, torque command
-//! and tip tracking error. The first violation latches `limit_exceeded` with its reason.
+//! Scenario limits every law passes through: joint position, joint velocity, the demand and
+//! tip tracking error. The first violation latches `limit_exceeded` with its reason. The
+//! demand is checked as the law made it: joint torques against `tau_max`; worm motor torques
+//! (000) must be finite, and their size is bounded by the law's own `max_motor_torque`
+//! (`tau_max` is a joint torque: it does not apply to a torque at the worm).
 
+use crate::laws::Demand;
 use arm_model::Vec2;
 use armloop_rt::{Event, EventLog};
 
@@ -44,10 +48,19 @@ impl LimitWatch {
         &self,
         q: Vec2,
         dq: Vec2,
-        tau: Vec2,
+        demand: &Demand,
         tracking_error_m: f64,
     ) -> Option<(&'static str, f64)> {
         let l = &self.limits;
+        let tau = match demand {
+            Demand::JointTorque(tau) => Some(*tau),
+            Demand::MotorTorque(m) => {
+                if let Some(v) = m.iter().find(|v| !v.is_finite()) {
+                    return Some(("motor torque command not finite (N m)", *v));
+                }
+                None
+            }
+        };
         for i in 0..2 {
             if let Some(min) = l.q_min {
                 if q[i] < min[i] {
@@ -76,7 +89,7 @@ impl LimitWatch {
                     ));
                 }
             }
-            if let Some(max) = l.tau_max {
+            if let (Some(max), Some(tau)) = (l.tau_max, tau) {
                 // NaN compares false either way: a NaN torque is a violation too.
                 if tau[i].is_nan() || tau[i].abs() > max[i] {
                     return Some((
@@ -100,8 +113,8 @@ impl LimitWatch {
         None
     }
 
-    /// Checks one cycle's measured state, commanded torque and tracking error; returns true
-    /// if a limit is (or was) exceeded.
+    /// Checks one cycle's measured state, commanded joint torque and tracking error; returns
+    /// true if a limit is (or was) exceeded.
     pub fn check(
         &mut self,
         q: Vec2,
@@ -111,15 +124,28 @@ impl LimitWatch {
         now_ns: u64,
         events: &mut EventLog,
     ) -> bool {
+        self.check_demand(q, dq, &Demand::JointTorque(tau), tracking_error_m, now_ns, events)
+    }
+
+    /// [`LimitWatch::check`] for any demand.
+    pub fn check_demand(
+        &mut self,
+        q: Vec2,
+        dq: Vec2,
+        demand: &Demand,
+        tracking_error_m: f64,
+        now_ns: u64,
+        events: &mut EventLog,
+    ) -> bool {
         if self.fault.is_some() {
             return true;
         }
-        if let Some((reason, value)) = self.violation(q, dq, tau, tracking_error_m) {
+        if let Some((reason, value)) = self.violation(q, dq, demand, tracking_error_m) {
             self.fault = Some(reason);
             events.push(Event {
                 t_ns: now_ns,
                 source: "controller",
-                kind: "limit_exceeded",
+                kind: armloop_rt::Fault::LimitExceeded.as_str(),
                 reason,
                 value,
             });
@@ -132,6 +158,19 @@ impl LimitWatch {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_motor_torque_demand_is_checked_for_finiteness_not_against_tau_max() {
+        let mut w = LimitWatch::new(Limits {
+            tau_max: Some([1.0, 1.0]),
+            ..Limits::default()
+        });
+        let mut ev = EventLog::with_capacity(4);
+        let (q, dq) = (Vec2::zeros(), Vec2::zeros());
+        assert!(!w.check_demand(q, dq, &Demand::MotorTorque([2.0, -2.0, 0.1, 0.0]), 0.0, 1, &mut ev));
+        assert!(w.check_demand(q, dq, &Demand::MotorTorque([0.0, f64::NAN, 0.0, 0.0]), 0.0, 2, &mut ev));
+        assert_eq!(ev.events()[0].reason, "motor torque command not finite (N m)");
+    }
 
     fn limits() -> Limits {
         Limits {

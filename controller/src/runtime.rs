@@ -22,23 +22,19 @@ use std::path::Path;
 /// Cycles of BRAKE commands sent after the last cycle, so the plant holds before we go.
 const STOP_CYCLES: u64 = 5;
 
-/// Checks before anything starts that the law can be built and the whole reference is
+/// Checks before anything starts that the law can be built from its table and fits the
+/// scenario (the law registry), and that the whole time reference, if the law tracks one, is
 /// reachable on the law's elbow branch.
 pub fn check_scenario(s: &Scenario, file: &str) -> Result<ControllerCycle, ControllerError> {
-    let cycle = ControllerCycle::from_scenario(s).ok_or_else(|| {
-        ControllerError::Scenario(scenarios::ScenarioError::Invalid {
-            file: file.to_string(),
-            field: "controller".to_string(),
-            value: format!("{:?}", s.controller.law),
-            allowed: "the law's settings table is missing".to_string(),
-        })
-    })?;
+    let cycle = ControllerCycle::with_law(s, crate::laws::build(s, file)?);
     let arm = arm_model::Arm::new(&s.arm);
-    let elbow = s.controller.elbow();
+    let elbow = cycle.law().elbow();
     let duration = run_duration_s(s, &cycle);
     let steps = (duration / 1e-3).ceil() as u64;
     // Sampling may advance a stateful trajectory (the Matsuoka oscillator): check a copy.
-    let mut trajectory = cycle.trajectory().clone();
+    let Some(mut trajectory) = cycle.trajectory().filter(|_| cycle.law().tracks_reference()).cloned() else {
+        return Ok(cycle);
+    };
     for k in 0..=steps {
         let t = (k as f64 * 1e-3).min(duration);
         // Joint references need no IK; Cartesian ones must be reachable on the law's branch.
@@ -60,9 +56,11 @@ pub fn check_scenario(s: &Scenario, file: &str) -> Result<ControllerCycle, Contr
 
 /// The run length: the scenario's `duration_s`, or one whole trajectory.
 pub fn run_duration_s(s: &Scenario, cycle: &ControllerCycle) -> f64 {
+    // Validation requires `duration_s` when there is no time trajectory.
     s.timing
         .duration_s
-        .unwrap_or_else(|| cycle.trajectory().duration_s())
+        .or_else(|| cycle.trajectory().map(|t| t.duration_s()))
+        .unwrap_or(0.0)
 }
 
 fn publisher_refused(arm: &str, service: String, reason: String) -> IpcError {

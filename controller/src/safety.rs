@@ -2,7 +2,7 @@
 //! frames. A fault latches: the cycle commands a brake until the process is restarted.
 //! (Issue 5 extends this with the dead-man's handle, force, deadline and limit checks.)
 
-use armloop_rt::{Event, EventLog};
+use armloop_rt::{Event, EventLog, Fault};
 use ipc_types::{sensor_status, SensorFrame};
 
 /// What the watchdog found this cycle.
@@ -27,7 +27,7 @@ pub struct SensorWatchdog {
     rearm_grace: u32,
     cycles_without_new: u32,
     invalid_in_a_row: u32,
-    fault: Option<&'static str>,
+    fault: Option<Fault>,
     /// Frames missing from the sequence (see [`SensorWatchdog::observe_sequence`]).
     pub frames_lost: u64,
     /// Frames rejected by validation.
@@ -58,8 +58,8 @@ impl SensorWatchdog {
         }
     }
 
-    /// The latched fault's kind, if any.
-    pub fn fault(&self) -> Option<&'static str> {
+    /// The latched fault, if any.
+    pub fn fault(&self) -> Option<Fault> {
         self.fault
     }
 
@@ -83,18 +83,18 @@ impl SensorWatchdog {
 
     fn latch(
         &mut self,
-        kind: &'static str,
+        fault: Fault,
         reason: &'static str,
         value: f64,
         t_ns: u64,
         events: &mut EventLog,
     ) {
         if self.fault.is_none() {
-            self.fault = Some(kind);
+            self.fault = Some(fault);
             events.push(Event {
                 t_ns,
                 source: SOURCE,
-                kind,
+                kind: fault.as_str(),
                 reason,
                 value,
             });
@@ -105,7 +105,7 @@ impl SensorWatchdog {
     /// instead of waiting for the stale-frame limit.
     pub fn peer_died(&mut self, now_ns: u64, events: &mut EventLog) {
         self.latch(
-            "sensor_stale",
+            Fault::SensorStale,
             "the plant process exited (no more sensor frames will come)",
             0.0,
             now_ns,
@@ -123,7 +123,7 @@ impl SensorWatchdog {
     /// cycle holds before it brakes.
     pub fn operator_stop(&mut self, now_ns: u64, events: &mut EventLog) {
         self.latch(
-            "operator_stop",
+            Fault::OperatorStop,
             "the operator stopped the arm (SIGUSR1)",
             0.0,
             now_ns,
@@ -147,7 +147,7 @@ impl SensorWatchdog {
             let lost = self.gap_to_report as f64;
             self.gap_to_report = 0;
             self.latch(
-                "sequence_gap",
+                Fault::SequenceGap,
                 "sensor frames missing from the sequence (lost)",
                 lost,
                 now_ns,
@@ -163,7 +163,7 @@ impl SensorWatchdog {
                     self.invalid_in_a_row += 1;
                     if self.invalid_in_a_row >= self.invalid_limit {
                         self.latch(
-                            "invalid_frame",
+                            Fault::InvalidFrame,
                             "invalid sensor frames in a row reached the limit",
                             f64::from(self.invalid_in_a_row),
                             now_ns,
@@ -189,7 +189,7 @@ impl SensorWatchdog {
                         }
                     } else if latched {
                         self.latch(
-                            "plant_braked",
+                            Fault::PlantBraked,
                             "the plant reports a latched brake (stale or invalid commands)",
                             0.0,
                             now_ns,
@@ -206,7 +206,7 @@ impl SensorWatchdog {
             self.cycles_without_new += 1;
             if self.cycles_without_new >= self.stale_limit_cycles {
                 self.latch(
-                    "sensor_stale",
+                    Fault::SensorStale,
                     "no new sensor frame for this many cycles",
                     f64::from(self.cycles_without_new),
                     now_ns,

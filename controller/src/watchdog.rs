@@ -7,7 +7,8 @@ use crate::deadline::{DeadlinePolicy, DeadlineWatch};
 use crate::limits::{LimitWatch, Limits};
 use crate::safety::{SensorVerdict, SensorWatchdog};
 use arm_model::Vec2;
-use armloop_rt::{Event, EventLog};
+use crate::laws::Demand;
+use armloop_rt::{Event, EventLog, Fault, GuidanceEvent};
 use ipc_types::{sensor_status, SensorFrame};
 
 /// The dead-man's handle and the user-force band (000 eq. (2)'s F_u,min; the alarm limit).
@@ -57,8 +58,8 @@ pub struct LawCheck {
     pub q: Vec2,
     /// Estimated joint velocities (rad/s).
     pub dq: Vec2,
-    /// The torque the law asks for (N m).
-    pub tau: Vec2,
+    /// What the law asks the actuators for.
+    pub demand: Demand,
     /// |x_ref − x| (m).
     pub tracking_error_m: f64,
 }
@@ -97,16 +98,16 @@ impl Watchdog {
         &mut self.sensor
     }
 
-    /// The latched fault's kind, if any.
-    pub fn fault(&self) -> Option<&'static str> {
+    /// The latched fault, if any.
+    pub fn fault(&self) -> Option<Fault> {
         self.sensor
             .fault()
             .or(if self.deadline.fault() {
-                Some("deadline_fault")
+                Some(Fault::DeadlineFault)
             } else {
                 None
             })
-            .or(self.limits.fault().map(|_| "limit_exceeded"))
+            .or(self.limits.fault().map(|_| Fault::LimitExceeded))
     }
 
     /// Takes the deadline outcome of the previous cycle (`skipped` releases before this one).
@@ -131,12 +132,15 @@ impl Watchdog {
         if state != self.handle_state {
             let event = match state {
                 HandleState::Released => Some((
-                    "deadman_released",
+                    GuidanceEvent::DeadmanReleased,
                     "the handle's dead-man switch opened: holding",
                 )),
-                HandleState::BelowMin => Some(("force_below_min", "|F_u| below F_u,min: holding")),
+                HandleState::BelowMin => Some((
+                    GuidanceEvent::ForceBelowMin,
+                    "|F_u| below F_u,min: holding",
+                )),
                 HandleState::OverMax => Some((
-                    "force_over_max",
+                    GuidanceEvent::ForceOverMax,
                     "ALARM: |F_u| above the maximum allowable force: guided motion stopped",
                 )),
                 HandleState::Ok => None,
@@ -145,7 +149,7 @@ impl Watchdog {
                 events.push(Event {
                     t_ns: now_ns,
                     source: SOURCE,
-                    kind,
+                    kind: kind.as_str(),
                     reason,
                     value: force,
                 });
@@ -192,7 +196,7 @@ impl Watchdog {
         if permission == Permission::Brake
             || self
                 .limits
-                .check(c.q, c.dq, c.tau, c.tracking_error_m, now_ns, events)
+                .check_demand(c.q, c.dq, &c.demand, c.tracking_error_m, now_ns, events)
         {
             Permission::Brake
         } else {

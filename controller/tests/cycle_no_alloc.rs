@@ -101,9 +101,6 @@ fn a_whole_cycle_of_the_default_scenario_allocates_nothing() {
 fn every_shipped_scenario_cycle_allocates_nothing() {
     for (name, _) in scenarios::BUILTIN_SCENARIOS {
         let s = Scenario::builtin(name).unwrap();
-        if ControllerCycle::from_scenario(&s).is_none() {
-            continue;
-        }
         assert_eq!(
             allocations_in(&s, 2_000),
             0,

@@ -114,7 +114,7 @@ proptest! {
                 without_new += 1;
             }
             let tau = Vec2::new(s.tau, 0.0);
-            let check = LawCheck { q: Vec2::new(s.q, -s.q), dq: Vec2::zeros(), tau, tracking_error_m: 0.0 };
+            let check = LawCheck { q: Vec2::new(s.q, -s.q), dq: Vec2::zeros(), demand: controller::laws::Demand::JointTorque(tau), tracking_error_m: 0.0 };
             let perm = w.after_law(before, &check, now, &mut events);
 
             // Latching: once braked, always braked.

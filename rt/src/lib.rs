@@ -9,6 +9,7 @@
 mod clock;
 mod error;
 mod events;
+mod fault;
 mod histogram;
 mod hlog_read;
 mod host;
@@ -21,6 +22,7 @@ mod ticker;
 pub use clock::{Clock, MonotonicClock, SimulatedClock};
 pub use error::RtError;
 pub use events::{Event, EventLog, EventRecord};
+pub use fault::{Fault, GuidanceEvent};
 pub use histogram::{LatencyHistogram, Percentiles, MAX_TRACKABLE_NS};
 pub use hlog_read::{read_hlog, HlogData, IntervalSummary};
 pub use host::{kernel_preempt_model, HostFacts};

@@ -2,14 +2,12 @@
 //! joints, at scenario time t. Sampling is allocation-free; the Matsuoka oscillator keeps
 //! state, so sampling takes `&mut self`.
 
-mod guided_circle;
 mod matsuoka;
 mod microbox_ellipse;
 mod reference;
 mod suresh_circle;
 mod xy_steps;
 
-pub use guided_circle::GuidedCircleStart;
 pub use matsuoka::Matsuoka;
 pub use microbox_ellipse::MicroboxEllipse;
 pub use reference::Reference;
@@ -38,14 +36,13 @@ pub enum Trajectory {
     SureshCircle(SureshCircle),
     /// 001's Matsuoka oscillator (a joint reference).
     Matsuoka(Matsuoka),
-    /// 000's guided circle (advanced by the law; as a trajectory, its start at rest).
-    GuidedCircle(GuidedCircleStart),
 }
 
 impl Trajectory {
-    /// The trajectory a scenario describes.
-    pub fn from_config(c: &TrajectoryConfig) -> Self {
-        match c {
+    /// The time trajectory a scenario describes; `None` for 000's guided circle, a path the
+    /// user's force advances (its law reads it, not the cycle).
+    pub fn from_config(c: &TrajectoryConfig) -> Option<Self> {
+        Some(match c {
             TrajectoryConfig::MicroboxEllipse {
                 center,
                 semi_axes,
@@ -62,8 +59,8 @@ impl Trajectory {
                 omega: s.omega_rad_s,
             }),
             TrajectoryConfig::Matsuoka(m) => Self::Matsuoka(Matsuoka::from_config(m)),
-            TrajectoryConfig::GuidedCircle(c) => Self::GuidedCircle(GuidedCircleStart::new(c)),
-        }
+            TrajectoryConfig::GuidedCircle(_) => return None,
+        })
     }
 
     /// The reference at scenario time `t` (s).
@@ -73,7 +70,6 @@ impl Trajectory {
             Self::XySteps(s) => Reference::Cartesian(s.sample(t)),
             Self::SureshCircle(c) => Reference::Cartesian(c.sample(t)),
             Self::Matsuoka(m) => Reference::Joint(m.sample(t)),
-            Self::GuidedCircle(g) => Reference::Cartesian(g.sample(t)),
         }
     }
 
@@ -84,7 +80,6 @@ impl Trajectory {
             Self::XySteps(s) => s.duration_s(),
             Self::SureshCircle(c) => c.duration_s(),
             Self::Matsuoka(m) => m.duration_s,
-            Self::GuidedCircle(g) => g.duration_s(),
         }
     }
 }

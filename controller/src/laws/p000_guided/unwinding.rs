@@ -12,7 +12,7 @@
 //! self-locks.
 
 use super::worm_model::WormJointModel;
-use scenarios::UnwindingGains;
+use super::config::UnwindingGains;
 
 /// Which worm leads a joint.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -125,6 +125,22 @@ impl UnwindingLaw {
             mode: [Mode::BetaUnwinding; 2],
             follow: [0.0; 2],
         }
+    }
+
+    /// The law of 000's guided-motion table `c` (its model, gains and worm settings); one worm
+    /// per joint if `single_worm` (the baseline rig).
+    pub fn from_config(c: &super::ReedmanConfig, single_worm: bool) -> Self {
+        Self::new(
+            WormJointModel::new(&c.model),
+            c.alpha.clone(),
+            c.beta.clone(),
+            UnwindingSettings {
+                follow_torque: c.follow_torque,
+                follow_ramp_s: c.follow_ramp_s,
+                max_torque: c.max_motor_torque,
+                single_worm,
+            },
+        )
     }
 
     /// Each joint's current mode.

@@ -1,6 +1,6 @@
 //! 002 Method 1: inverse kinematics + independent joint PD with acceleration feed-forward.
 
-use super::{LawError, LawInput, LawOutput};
+use crate::laws::{LawError, LawInput, LawOutput};
 use arm_model::{Arm, Elbow, Vec2};
 
 /// u = K_p (q_ref − q) + K_d (q_ref' − q') + q_ref''  (002 eqs. (3.1)-(3.4)), per joint, on

@@ -1,10 +1,10 @@
 //! 002 Method 2, Direct Cartesian: a Cartesian PD acceleration command turned into joint
 //! torques through the Cartesian mass matrix, as printed or in the exact operational-space form.
 
-use super::{LawError, LawInput, LawOutput};
+use crate::laws::{LawError, LawInput, LawOutput};
 use crate::trajectory::CartesianRef;
 use arm_model::{Arm, Vec2};
-use scenarios::CartesianForm;
+use super::config::CartesianForm;
 
 /// a = K_p (x_ref − x) + K_d (x_ref' − x') + x_ref''  (002 eq. (4.6), corrected per 002-4:
 /// acceleration feed-forward), x = FK(q) (4.12), x' = J q' (4.13).
@@ -102,7 +102,7 @@ impl Method2 {
         let c = self.command(input.q, input.dq, &r)?;
         Ok(LawOutput {
             tau: c.jacobian.transpose() * c.force + c.tau_extra,
-            q_ref: super::q_ref_for_telemetry(&self.arm, &input.reference, input.q),
+            q_ref: crate::laws::tracking::q_ref_for_telemetry(&self.arm, &input.reference, input.q),
         })
     }
 }

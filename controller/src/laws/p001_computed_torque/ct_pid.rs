@@ -4,40 +4,9 @@
 //! The disturbance tau_d is in the law only when the scenario says the law knows it (the
 //! paper's printed eq. (13)); otherwise it acts in the plant alone.
 
-use super::nominal::{n_vector, smooth_sign};
-use super::{LawError, LawInput, LawOutput};
-use arm_model::{Arm, Elbow, Vec2};
-use scenarios::DisturbanceConfig;
-
-/// The known disturbance tau_d,n = A_n sin(w t + phase) sign(q_n') (001 eq. (7)).
-#[derive(Debug, Clone, PartialEq)]
-pub struct KnownDisturbance {
-    amplitude: Vec2,
-    omega: f64,
-    phase: f64,
-    eps: f64,
-}
-
-impl KnownDisturbance {
-    /// From the scenario's settings.
-    pub fn from_config(d: &DisturbanceConfig) -> Self {
-        Self {
-            amplitude: Vec2::new(d.amplitude[0], d.amplitude[1]),
-            omega: d.omega_rad_s,
-            phase: d.phase_rad,
-            eps: d.sign_smoothing_rad_s,
-        }
-    }
-
-    /// tau_d at time `t` (s) and joint rate `dq`.
-    pub fn torque(&self, t: f64, dq: Vec2) -> Vec2 {
-        let k = (self.omega * t + self.phase).sin();
-        Vec2::new(
-            self.amplitude[0] * k * smooth_sign(dq[0], self.eps),
-            self.amplitude[1] * k * smooth_sign(dq[1], self.eps),
-        )
-    }
-}
+use super::nominal::n_vector;
+use crate::laws::{LawError, LawInput, LawOutput};
+use arm_model::{Arm, Disturbance, Elbow, Vec2};
 
 /// Computed-torque PID.
 #[derive(Debug, Clone)]
@@ -50,12 +19,13 @@ pub struct CtPid {
     /// IK branch for Cartesian references.
     pub elbow: Elbow,
     viscous: Vec2,
-    disturbance: Option<KnownDisturbance>,
+    disturbance: Option<Disturbance>,
     integral: Vec2,
 }
 
 impl CtPid {
-    /// The law on the nominal `arm` with F(q') = `viscous` q' and, if given, a known tau_d.
+    /// The law on the nominal `arm` with F(q') = `viscous` q' and, if given, a known tau_d
+    /// (001 eq. (7), the same model the plant feels).
     pub fn new(
         arm: Arm,
         kp: f64,
@@ -63,7 +33,7 @@ impl CtPid {
         ki: f64,
         elbow: Elbow,
         viscous: Vec2,
-        disturbance: Option<KnownDisturbance>,
+        disturbance: Option<Disturbance>,
     ) -> Self {
         Self {
             arm,

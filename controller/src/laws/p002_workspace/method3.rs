@@ -4,9 +4,9 @@
 
 use super::method2::Method2;
 use super::wob::WorkspaceObserver;
-use super::{LawError, LawInput, LawOutput};
+use crate::laws::{LawError, LawInput, LawOutput};
 use arm_model::Arm;
-use scenarios::{CartesianForm, WobNominal};
+use super::config::{CartesianForm, WobNominal};
 
 /// Method 2's core plus the observer.
 #[derive(Debug, Clone)]
@@ -53,7 +53,7 @@ impl Method3 {
         self.wob.commit(f_ref, c.tip_velocity, &c.mx);
         Ok(LawOutput {
             tau: c.jacobian.transpose() * f_ref + c.tau_extra,
-            q_ref: super::q_ref_for_telemetry(self.core.arm(), &input.reference, input.q),
+            q_ref: crate::laws::tracking::q_ref_for_telemetry(self.core.arm(), &input.reference, input.q),
         })
     }
 }

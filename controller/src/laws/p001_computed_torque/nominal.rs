@@ -9,16 +9,3 @@ use arm_model::{Arm, Vec2};
 pub fn n_vector(arm: &Arm, q: Vec2, dq: Vec2, viscous: Vec2) -> Vec2 {
     arm.coriolis(q, dq) + arm.damping(dq) + viscous.component_mul(&dq) + arm.gravity(q)
 }
-
-/// sign(v) as tanh(v / eps) (the hard sign for eps = 0), as the plant evaluates it.
-pub fn smooth_sign(v: f64, eps: f64) -> f64 {
-    if eps > 0.0 {
-        (v / eps).tanh()
-    } else if v > 0.0 {
-        1.0
-    } else if v < 0.0 {
-        -1.0
-    } else {
-        0.0
-    }
-}

@@ -8,7 +8,7 @@
 //! Table 2 or M_x(q) (errata 002-17).
 
 use arm_model::{Mat2, Vec2};
-use scenarios::WobNominal;
+use super::config::WobNominal;
 
 /// The observer's state.
 #[derive(Debug, Clone, PartialEq)]

@@ -3,7 +3,7 @@
 //! q_d'' feed-forward (y_out is only piecewise smooth, SEEDS-SPEC §2.2).
 
 use super::nominal::n_vector;
-use super::{LawError, LawInput, LawOutput};
+use crate::laws::{LawError, LawInput, LawOutput};
 use arm_model::{Arm, Elbow, Vec2};
 
 /// Computed-torque PD.
