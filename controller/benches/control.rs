@@ -4,9 +4,9 @@
 //!
 //! Run: `cargo bench -p controller --bench control`. Benchmarks only: no test asserts a time.
 
-use arm_model::{Arm, Vec2};
+use arm_model::Vec2;
 use armloop_rt::EventLog;
-use controller::laws::{Law, LawInput};
+use controller::laws::{registry, LawContext};
 use controller::ControllerCycle;
 use criterion::{criterion_group, criterion_main, Criterion};
 use ipc_types::SensorFrame;
@@ -39,29 +39,22 @@ fn all_scenarios() -> Vec<Scenario> {
 fn law_steps(c: &mut Criterion) {
     let mut group = c.benchmark_group("law_step");
     let mut seen: Vec<&'static str> = Vec::new();
+    let mut events = EventLog::with_capacity(1024);
     for s in all_scenarios() {
-        let arm = Arm::new(&s.arm);
-        let Some(mut law) = Law::from_config(&s.controller, &arm) else {
+        let dt = s.timing.period_ns() as f64 * 1e-9;
+        let t = 0.5 * s.timing.duration_s.unwrap_or(1.0);
+        let Some((mut law, m, reference)) = registry::probe(&s, t, Vec2::new(0.1, -0.2)) else {
             continue;
         };
         if seen.contains(&law.name()) {
             continue;
         }
         seen.push(law.name());
-        let Some(cycle) = ControllerCycle::from_scenario(&s) else {
-            continue;
-        };
-        let mut trajectory = cycle.trajectory().clone();
-        let dt = s.timing.period_ns() as f64 * 1e-9;
-        let t = 0.5 * trajectory.duration_s();
-        let input = LawInput {
-            t_s: t,
-            q: Vec2::new(s.plant.initial_q[0], s.plant.initial_q[1]),
-            dq: Vec2::new(0.1, -0.2),
-            reference: trajectory.sample(t),
-        };
         group.bench_function(law.name(), |b| {
-            b.iter(|| black_box(law.step(black_box(&input), dt)))
+            b.iter(|| {
+                let mut ctx = LawContext::new(0, &mut events);
+                black_box(law.step(black_box(&m), reference.as_ref(), dt, &mut ctx))
+            })
         });
     }
     group.finish();
@@ -71,7 +64,7 @@ fn whole_cycle(c: &mut Criterion) {
     let Ok(s) = Scenario::builtin(scenarios::DEFAULT_SCENARIO) else {
         return;
     };
-    let Some(mut cycle) = ControllerCycle::from_scenario(&s) else {
+    let Ok(mut cycle) = ControllerCycle::from_scenario(&s) else {
         return;
     };
     let period_ns = s.timing.period_ns();

@@ -27,6 +27,8 @@ pub use builtin::{
     builtin_arm, builtin_scenario, BUILTIN_ARMS, BUILTIN_SCENARIOS, DEFAULT_SCENARIO,
 };
 pub use error::ScenarioError;
+/// The TOML crate the `[law]` table is written in (`Scenario::law` is a `toml::Table`).
+pub use toml;
 pub use guided_path::{validate_guided_circle, validate_guided_circle_reach, GuidedCircleConfig};
 pub use law_config::{ActuatorConfig, DisturbanceConfig};
 pub use operator_config::{validate_operator, OperatorConfig, PushRule};

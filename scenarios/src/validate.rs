@@ -124,6 +124,7 @@ impl Scenario {
         })?;
         validate_timing(&self.timing, file)?;
         validate_controller(&self.controller, file)?;
+        finite_numbers(&self.law, "law", file)?;
         if let Some(t) = &self.trajectory {
             crate::trajectory_checks::validate_trajectory(t, file)?;
         }
@@ -275,6 +276,26 @@ fn refuse_old_law_tables(table: &toml::Table, file: &str) -> Result<(), Scenario
     Ok(())
 }
 
+/// Every number in a law's table must be finite: the law judges its values, but a NaN or an
+/// infinity is never a setting (and would not compare equal to itself after a round trip).
+fn finite_numbers(t: &toml::Table, at: &str, file: &str) -> Result<(), ScenarioError> {
+    fn check(v: &toml::Value, at: &str, file: &str) -> Result<(), ScenarioError> {
+        match v {
+            toml::Value::Float(x) if !x.is_finite() => {
+                Err(invalid(file, at, x, "must be a finite number"))
+            }
+            toml::Value::Array(a) => a
+                .iter()
+                .enumerate()
+                .try_for_each(|(i, x)| check(x, &format!("{at}[{i}]"), file)),
+            toml::Value::Table(t) => finite_numbers(t, at, file),
+            _ => Ok(()),
+        }
+    }
+    t.iter()
+        .try_for_each(|(k, v)| check(v, &format!("{at}.{k}"), file))
+}
+
 fn validate_controller(c: &ControllerConfig, file: &str) -> Result<(), ScenarioError> {
     if c.law.trim().is_empty() {
         return Err(invalid(file, "controller.law", "\"\"", "name a law (e.g. \"method1\")"));
@@ -387,6 +408,12 @@ mod tests {
                 && e.contains("top-level [law] table"),
             "{e}"
         );
+    }
+
+    #[test]
+    fn a_law_table_with_a_nan_is_refused_by_path() {
+        let e = with("kp = 6000.0", "kp = nan").unwrap_err().to_string();
+        assert!(e.contains("law.kp") && e.contains("finite"), "{e}");
     }
 
     #[test]

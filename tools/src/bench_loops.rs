@@ -8,7 +8,8 @@ use armloop_rt::{
     apply_rt_setup, Clock, EventLog, LatencyHistogram, MonotonicClock, Percentiles, RtReport,
     RtRequest, TerminationFlag, Ticker,
 };
-use controller::laws::{Law, LawInput};
+use controller::laws::{registry, LawContext};
+use controller::trajectory::Trajectory;
 use controller::ControllerCycle;
 use hw_driver::{Actuation, Hardware};
 use ipc_types::{CommandMode, SensorFrame};
@@ -80,8 +81,7 @@ pub fn time_law_steps(
         let Ok(s) = Scenario::builtin(name) else {
             continue;
         };
-        let arm = arm_model::Arm::new(&s.arm);
-        let Some(mut law) = Law::from_config(&s.controller, &arm) else {
+        let Some((mut law, mut m, _)) = registry::probe(&s, 0.0, arm_model::Vec2::zeros()) else {
             continue;
         };
         let law_name = law.name();
@@ -89,26 +89,27 @@ pub fn time_law_steps(
             continue;
         }
         seen.push(law_name);
-        let Some(cycle) = ControllerCycle::from_scenario(&s) else {
-            continue;
-        };
-        let mut trajectory = cycle.trajectory().clone();
-        let q0 = arm_model::Vec2::new(s.plant.initial_q[0], s.plant.initial_q[1]);
+        let mut trajectory = s.trajectory.as_ref().and_then(Trajectory::from_config);
         let period_s = s.timing.period_ns() as f64 * 1e-9;
-        let span = trajectory.duration_s().max(period_s);
+        let span = trajectory
+            .as_ref()
+            .map_or(period_s, |t| t.duration_s().max(period_s));
+        let mut events = EventLog::with_capacity(64);
         // Only the law's step is timed; the reference is sampled before the clock starts.
         let mut hist = LatencyHistogram::new()?;
         let warm_up = iterations / 10;
         for k in 0..warm_up + iterations {
             let t = (k as f64 * period_s) % span;
-            let input = LawInput {
-                t_s: t,
-                q: q0,
-                dq: arm_model::Vec2::zeros(),
-                reference: trajectory.sample(t),
-            };
+            m.t_s = t;
+            let reference = trajectory.as_mut().map(|tr| tr.sample(t));
+            let mut ctx = LawContext::new(0, &mut events);
             let a = MonotonicClock::now();
-            let _ = std::hint::black_box(law.step(std::hint::black_box(&input), period_s));
+            let _ = std::hint::black_box(law.step(
+                std::hint::black_box(&m),
+                reference.as_ref(),
+                period_s,
+                &mut ctx,
+            ));
             let b = MonotonicClock::now();
             if k >= warm_up {
                 hist.record_ns(b.saturating_sub(a));
@@ -122,7 +123,7 @@ pub fn time_law_steps(
         });
     }
     let s = Scenario::builtin(scenarios::DEFAULT_SCENARIO)?;
-    if let Some(mut cycle) = ControllerCycle::from_scenario(&s) {
+    if let Ok(mut cycle) = ControllerCycle::from_scenario(&s) {
         // Closed loop on the scenario's emulated plant (stepped outside the timed part), so the
         // cycle runs the law as in a real run instead of braking on a frozen plant.
         let mut plant = EmulatedArm::from_scenario(&s);

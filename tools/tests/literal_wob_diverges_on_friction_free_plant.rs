@@ -2,16 +2,19 @@
 //! the literal workspace observer (scalar M_n = 0.1 kg) diverges on the friction-free
 //! point-mass plant, and the M_x(q) variant stays stable on the very same plant.
 
-use scenarios::{Scenario, WobNominal};
+use controller::laws::p002_workspace::WobNominal;
+use scenarios::Scenario;
 
 /// Largest tip error (m) and the fault, if the run ended on one.
 fn run(observer: WobNominal) -> (f64, Option<String>) {
     let mut s = Scenario::builtin("microbox-wob-literal-frictionless").unwrap();
     assert_eq!(s.arm.link[0].damping, 0.0);
     assert!(s.plant.friction.is_none());
-    if let Some(m) = s.controller.method3.as_mut() {
-        m.observer = observer;
-    }
+    let name = match observer {
+        WobNominal::ScalarMass => "scalar_mass",
+        WobNominal::CartesianMass => "cartesian_mass",
+    };
+    s.law.insert("observer".to_string(), scenarios::toml::Value::String(name.to_string()));
     let mut max_err: f64 = 0.0;
     let report = tools::simulate::run_lockstep(&s, "test", |f| {
         max_err = max_err.max((f.x_ref[0] - f.x[0]).hypot(f.x_ref[1] - f.x[1]));

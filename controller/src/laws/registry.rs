@@ -70,3 +70,29 @@ fn fits(law: &dyn ControlLaw, s: &Scenario, file: &str) -> Result<(), ScenarioEr
     }
     Ok(())
 }
+
+/// The law of scenario `s` with a measurement to step it on (the plant's start pose with
+/// joint rates `dq`, at scenario time `t_s`) and the time reference then (`None` without
+/// one): what the law benchmarks time. `None` if the law cannot be built.
+pub fn probe(
+    s: &Scenario,
+    t_s: f64,
+    dq: arm_model::Vec2,
+) -> Option<(Box<dyn ControlLaw>, super::Measurement, Option<crate::trajectory::Reference>)> {
+    let law = build(s, &s.name).ok()?;
+    let mut trajectory = s
+        .trajectory
+        .as_ref()
+        .and_then(crate::trajectory::Trajectory::from_config);
+    let m = super::Measurement {
+        t_s,
+        q: arm_model::Vec2::new(s.plant.initial_q[0], s.plant.initial_q[1]),
+        dq,
+        tau_act: arm_model::Vec2::zeros(),
+        motor_current: [0.0; 4],
+        handle_force: arm_model::Vec2::zeros(),
+        deadman_closed: false,
+    };
+    let reference = trajectory.as_mut().map(|t| t.sample(t_s));
+    Some((law, m, reference))
+}

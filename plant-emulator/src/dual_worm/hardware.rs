@@ -179,7 +179,7 @@ impl DualWormEmulator {
             scenarios::PlantModel::SingleWormArm => DriveKind::SingleWorm,
             _ => return None,
         };
-        let scenarios::TrajectoryConfig::GuidedCircle(path) = &s.trajectory else {
+        let Some(scenarios::TrajectoryConfig::GuidedCircle(path)) = &s.trajectory else {
             return None;
         };
         Some(Self::new(&RigSpec {
@@ -191,12 +191,7 @@ impl DualWormEmulator {
             initial_q: s.plant.initial_q,
             encoder_counts_per_rev: s.plant.encoder_counts_per_rev,
             period_ns: s.timing.period_ns(),
-            f_u_min: s
-                .controller
-                .reedman
-                .as_ref()
-                .map(|c| c.f_u_min)
-                .unwrap_or(0.0),
+            f_u_min: s.safety.handle.map(|h| h.f_u_min).unwrap_or(0.0),
         }))
     }
 }

@@ -107,7 +107,7 @@ pub fn reproduce(out: &Path, hil: bool) -> Result<MicroboxResult, ToolError> {
         let dir = base.join(format!("method{m}"));
         let (scenario, rows) = runner::run(&name, &dir, hil)?;
         let hold = match &scenario.trajectory {
-            TrajectoryConfig::MicroboxEllipse { hold_s, .. } => *hold_s,
+            Some(TrajectoryConfig::MicroboxEllipse { hold_s, .. }) => *hold_s,
             _ => 0.0,
         };
         methods.insert(m.to_string(), method_result(&rows, hold));
@@ -118,7 +118,7 @@ pub fn reproduce(out: &Path, hil: bool) -> Result<MicroboxResult, ToolError> {
     let (scenario, rows) = runner::run("microbox-steps", &dir, hil)?;
     runs.insert("microbox-steps".to_string(), describe(&scenario));
     let steps = match &scenario.trajectory {
-        TrajectoryConfig::XySteps(c) => step_results(&rows, c),
+        Some(TrajectoryConfig::XySteps(c)) => step_results(&rows, c),
         _ => Vec::new(),
     };
     step_plots(&dir, &rows)?;
@@ -131,7 +131,7 @@ pub fn reproduce(out: &Path, hil: bool) -> Result<MicroboxResult, ToolError> {
 
 fn describe(s: &scenarios::Scenario) -> String {
     format!(
-        "{:?}, velocity {}, plant {:?}",
+        "{}, velocity {}, plant {:?}",
         s.controller.law,
         s.controller.velocity.describe(),
         s.plant.model

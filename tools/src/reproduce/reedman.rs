@@ -11,7 +11,7 @@ use super::reedman_run::{self, RunResult};
 use super::reedman_static::{self, StaticResult, UnpoweredResult};
 use crate::error::ToolError;
 use arm_model::{Arm, Vec2};
-use controller::laws::reedman::GuidedCircle;
+use controller::laws::p000_guided::{GuidedCircle, ReedmanConfig};
 use plant_emulator::dual_worm::DriveKind;
 use scenarios::{PushRule, Scenario, TrajectoryConfig};
 use serde::Serialize;
@@ -151,14 +151,15 @@ pub struct HilResult {
 }
 
 fn circle_of(s: &Scenario) -> Result<(GuidedCircle, Arm), ToolError> {
-    let TrajectoryConfig::GuidedCircle(c) = &s.trajectory else {
+    let Some(TrajectoryConfig::GuidedCircle(c)) = &s.trajectory else {
         return Err(ToolError::RunFailed(format!(
             "{}: not a guided_circle scenario",
             s.name
         )));
     };
     let arm = Arm::new(&s.arm);
-    let circle = GuidedCircle::new(c, &arm, s.controller.elbow())
+    let (law, _) = ReedmanConfig::from_scenario(s, &format!("scenario {}", s.name))?;
+    let circle = GuidedCircle::new(c, &arm, law.elbow)
         .map_err(|e| ToolError::RunFailed(format!("{}: {e}", s.name)))?;
     Ok((circle, arm))
 }
@@ -201,7 +202,7 @@ fn progress(
 pub fn tracking(r: &RunResult, s: &Scenario) -> Result<Tracking, ToolError> {
     let (circle, _) = circle_of(s)?;
     let lap = circle.lap_length();
-    let laps = s.controller.reedman.as_ref().map(|c| c.laps).unwrap_or(1.0);
+    let laps = ReedmanConfig::from_scenario(s, &format!("scenario {}", s.name))?.0.laps;
     let refs = progress(&r.samples, &circle, |x| x.x_ref);
     let tips = progress(&r.samples, &circle, |x| x.tip);
     let s0 = refs.first().copied().unwrap_or(0.0);

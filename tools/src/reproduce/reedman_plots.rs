@@ -25,7 +25,7 @@ fn series(
 /// Writes fig9_path.png, fig10_xy.png, fig11_errors.png and fig12_force.png into `dir`.
 pub fn figures(dir: &Path, s: &Scenario, r: &RunResult) -> Result<(), ToolError> {
     let c = match &s.trajectory {
-        TrajectoryConfig::GuidedCircle(c) => [c.center[0], c.center[1]],
+        Some(TrajectoryConfig::GuidedCircle(c)) => [c.center[0], c.center[1]],
         _ => [0.0, 0.0],
     };
     let title9 = format!("{}: Fig. 9, path (mm)", s.name);

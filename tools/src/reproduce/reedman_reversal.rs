@@ -8,9 +8,7 @@
 
 use crate::error::ToolError;
 use arm_model::{Arm, Vec2};
-use controller::laws::reedman::{
-    JointDemand, JointMeasurement, UnwindingLaw, UnwindingSettings, WormJointModel,
-};
+use controller::laws::p000_guided::{JointDemand, JointMeasurement, ReedmanConfig, UnwindingLaw};
 use controller::velocity::VelocityEstimator;
 use plant_emulator::dual_worm::sensors::DualWormSensors;
 use plant_emulator::dual_worm::{DriveKind, DualWormArm, HandleState};
@@ -50,12 +48,8 @@ pub fn reversal(s: &Scenario, kind: DriveKind) -> Result<ReversalResult, ToolErr
         .clone()
         .ok_or_else(|| bad("no [plant.dual_worm]"))?;
     plant.link_compliance = false;
-    let c = s
-        .controller
-        .reedman
-        .as_ref()
-        .ok_or_else(|| bad("no [controller.reedman]"))?;
-    let TrajectoryConfig::GuidedCircle(path) = &s.trajectory else {
+    let (c, _) = ReedmanConfig::from_scenario(s, &format!("scenario {}", s.name))?;
+    let Some(TrajectoryConfig::GuidedCircle(path)) = &s.trajectory else {
         return Err(bad("no guided_circle trajectory"));
     };
     let arm_model = Arm::new(&s.arm);
@@ -64,17 +58,7 @@ pub fn reversal(s: &Scenario, kind: DriveKind) -> Result<ReversalResult, ToolErr
         .map_err(|e| bad(&e.to_string()))?;
     let mut arm = DualWormArm::new(&s.arm, &plant, kind, [q0[0], q0[1]]);
     let mut sensors = DualWormSensors::new(&plant.sensors, s.plant.encoder_counts_per_rev);
-    let mut law = UnwindingLaw::new(
-        WormJointModel::new(&c.model),
-        c.alpha.clone(),
-        c.beta.clone(),
-        UnwindingSettings {
-            follow_torque: c.follow_torque,
-            follow_ramp_s: c.follow_ramp_s,
-            max_torque: c.max_motor_torque,
-            single_worm: kind == DriveKind::SingleWorm,
-        },
-    );
+    let mut law = UnwindingLaw::from_config(&c, kind == DriveKind::SingleWorm);
     let mut estimator = VelocityEstimator::new(&s.controller.velocity);
     let dt = s.timing.period_ns() as f64 * 1e-9;
     let w = std::f64::consts::TAU / PERIOD_S;

@@ -6,6 +6,7 @@
 use crate::error::ToolError;
 use arm_model::{Arm, Vec2};
 use plant_emulator::dual_worm::{DriveKind, DualWormEmulator, RigSpec};
+use controller::laws::p000_guided::ReedmanConfig;
 use scenarios::{OperatorConfig, PushRule, Scenario, TrajectoryConfig};
 use serde::Serialize;
 
@@ -69,7 +70,7 @@ fn rig(
         .dual_worm
         .as_ref()
         .ok_or_else(|| bad("[plant.dual_worm]"))?;
-    let TrajectoryConfig::GuidedCircle(path) = &s.trajectory else {
+    let Some(TrajectoryConfig::GuidedCircle(path)) = &s.trajectory else {
         return Err(bad("guided_circle trajectory"));
     };
     let operator = OperatorConfig {
@@ -101,15 +102,20 @@ fn run_until(e: &mut DualWormEmulator, t_end: f64) {
     }
 }
 
+/// The guided law's `[law]` table of `s`.
+fn law_config(s: &Scenario) -> Result<ReedmanConfig, ToolError> {
+    Ok(ReedmanConfig::from_scenario(s, &format!("scenario {}", s.name))?.0)
+}
+
 fn centre_pose(s: &Scenario) -> Result<(Arm, Vec2, [f64; 2]), ToolError> {
-    let TrajectoryConfig::GuidedCircle(path) = &s.trajectory else {
+    let Some(TrajectoryConfig::GuidedCircle(path)) = &s.trajectory else {
         return Err(ToolError::RunFailed(
             "reedman static test: no guided_circle trajectory".to_string(),
         ));
     };
     let arm = Arm::new(&s.arm);
     let centre = Vec2::new(path.center[0], path.center[1]);
-    let elbow = s.controller.elbow();
+    let elbow = law_config(s)?.elbow;
     let q = arm
         .inverse(centre, elbow)
         .map_err(|e| ToolError::RunFailed(format!("reedman static test: {e}")))?;
