@@ -65,6 +65,9 @@ mod tests {
     fn the_torque_follows_the_motion_sign_and_the_sine() {
         let d = Disturbance::new(Vec2::new(2.0, 1.0), 1.0, 0.0, 0.0);
         let t = d.torque(core::f64::consts::FRAC_PI_2, Vec2::new(1.0, -1.0));
-        assert!((t[0] - 2.0).abs() < 1e-12 && (t[1] + 1.0).abs() < 1e-12, "{t}");
+        assert!(
+            (t[0] - 2.0).abs() < 1e-12 && (t[1] + 1.0).abs() < 1e-12,
+            "{t}"
+        );
     }
 }

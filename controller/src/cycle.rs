@@ -95,7 +95,7 @@ impl ControllerCycle {
         self.law.name()
     }
 
-    /// The law's name with its variant (e.g. which WOB nominal inertia).
+    /// The law's name with its variant (e.g. which nominal model it uses).
     pub fn law_description(&self) -> String {
         self.law.describe()
     }
@@ -246,7 +246,7 @@ impl ControllerCycle {
                     ),
                     LawError::PathUnreachable(_) => (
                         Fault::ReferenceUnreachable,
-                        "the guided path left the workspace (IK failed); braking",
+                        "the law's own path left the workspace (IK failed); braking",
                     ),
                     LawError::NoReference => (
                         Fault::ReferenceUnreachable,

@@ -83,7 +83,6 @@ impl CycleOutput {
     }
 }
 
-
 impl CycleOutput {
     /// A braking output (zero torque, `BRAKE`) that used frame `used` (if any); `fresh` if
     /// that frame was new this cycle. The other builders fill in what the cycle decided.

@@ -124,7 +124,14 @@ impl LimitWatch {
         now_ns: u64,
         events: &mut EventLog,
     ) -> bool {
-        self.check_demand(q, dq, &Demand::JointTorque(tau), tracking_error_m, now_ns, events)
+        self.check_demand(
+            q,
+            dq,
+            &Demand::JointTorque(tau),
+            tracking_error_m,
+            now_ns,
+            events,
+        )
     }
 
     /// [`LimitWatch::check`] for any demand.
@@ -167,9 +174,26 @@ mod tests {
         });
         let mut ev = EventLog::with_capacity(4);
         let (q, dq) = (Vec2::zeros(), Vec2::zeros());
-        assert!(!w.check_demand(q, dq, &Demand::MotorTorque([2.0, -2.0, 0.1, 0.0]), 0.0, 1, &mut ev));
-        assert!(w.check_demand(q, dq, &Demand::MotorTorque([0.0, f64::NAN, 0.0, 0.0]), 0.0, 2, &mut ev));
-        assert_eq!(ev.events()[0].reason, "motor torque command not finite (N m)");
+        assert!(!w.check_demand(
+            q,
+            dq,
+            &Demand::MotorTorque([2.0, -2.0, 0.1, 0.0]),
+            0.0,
+            1,
+            &mut ev
+        ));
+        assert!(w.check_demand(
+            q,
+            dq,
+            &Demand::MotorTorque([0.0, f64::NAN, 0.0, 0.0]),
+            0.0,
+            2,
+            &mut ev
+        ));
+        assert_eq!(
+            ev.events()[0].reason,
+            "motor torque command not finite (N m)"
+        );
     }
 
     fn limits() -> Limits {

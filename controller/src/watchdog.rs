@@ -4,10 +4,10 @@
 //! move (`Run`), must hold where it is (`Hold`), or must brake (`Brake`, latched).
 
 use crate::deadline::{DeadlinePolicy, DeadlineWatch};
+use crate::laws::Demand;
 use crate::limits::{LimitWatch, Limits};
 use crate::safety::{SensorVerdict, SensorWatchdog};
 use arm_model::Vec2;
-use crate::laws::Demand;
 use armloop_rt::{Event, EventLog, Fault, GuidanceEvent};
 use ipc_types::{sensor_status, SensorFrame};
 
@@ -135,10 +135,9 @@ impl Watchdog {
                     GuidanceEvent::DeadmanReleased,
                     "the handle's dead-man switch opened: holding",
                 )),
-                HandleState::BelowMin => Some((
-                    GuidanceEvent::ForceBelowMin,
-                    "|F_u| below F_u,min: holding",
-                )),
+                HandleState::BelowMin => {
+                    Some((GuidanceEvent::ForceBelowMin, "|F_u| below F_u,min: holding"))
+                }
                 HandleState::OverMax => Some((
                     GuidanceEvent::ForceOverMax,
                     "ALARM: |F_u| above the maximum allowable force: guided motion stopped",

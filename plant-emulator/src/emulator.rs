@@ -41,7 +41,9 @@ impl EmulatedArm {
         };
         let loads = Loads::new(
             p.friction.as_ref().map(JointFriction::from_config),
-            p.disturbance.as_ref().map(scenarios::DisturbanceConfig::model),
+            p.disturbance
+                .as_ref()
+                .map(scenarios::DisturbanceConfig::model),
             motors,
         );
         let plant = RigidArm::new(&s.arm, p.initial_q, p.initial_dq, p.substeps).with_loads(loads);

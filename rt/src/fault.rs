@@ -124,7 +124,12 @@ mod tests {
             .collect();
         assert_eq!(
             untrusted,
-            ["sensor_stale", "invalid_frame", "sequence_gap", "plant_braked"]
+            [
+                "sensor_stale",
+                "invalid_frame",
+                "sequence_gap",
+                "plant_braked"
+            ]
         );
     }
 }

@@ -5,12 +5,7 @@
 use crate::error::ScenarioError;
 
 /// The error for `field` = `value` in `file`, saying what is `allowed`.
-pub fn invalid(
-    file: &str,
-    field: &str,
-    value: impl ToString,
-    allowed: &str,
-) -> ScenarioError {
+pub fn invalid(file: &str, field: &str, value: impl ToString, allowed: &str) -> ScenarioError {
     ScenarioError::Invalid {
         file: file.to_string(),
         field: field.to_string(),
@@ -34,12 +29,7 @@ pub fn positive(file: &str, field: &str, v: f64, unit: &str) -> Result<(), Scena
 }
 
 /// `v` must be finite and >= 0.
-pub fn non_negative(
-    file: &str,
-    field: &str,
-    v: f64,
-    unit: &str,
-) -> Result<(), ScenarioError> {
+pub fn non_negative(file: &str, field: &str, v: f64, unit: &str) -> Result<(), ScenarioError> {
     if v.is_finite() && v >= 0.0 {
         Ok(())
     } else {
@@ -53,7 +43,12 @@ pub fn non_negative(
 }
 
 /// Every element of `v` must be finite and >= 0 (`field[i]` names the bad one).
-pub fn all_non_negative(file: &str, field: &str, v: &[f64], unit: &str) -> Result<(), ScenarioError> {
+pub fn all_non_negative(
+    file: &str,
+    field: &str,
+    v: &[f64],
+    unit: &str,
+) -> Result<(), ScenarioError> {
     for (i, x) in v.iter().enumerate() {
         non_negative(file, &format!("{field}[{i}]"), *x, unit)?;
     }

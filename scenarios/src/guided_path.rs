@@ -72,7 +72,10 @@ pub fn validate_guided_circle_reach(
 /// The checks of a worm-driven rig (000): its operator follows the predefined path, so it
 /// needs the guided circle, the arm must start on it, and the rig needs its tables. Which law
 /// may drive it (one that commands worm motor torques) is the controller's law registry's check.
-pub(crate) fn validate_worm_rig(s: &crate::schema::Scenario, file: &str) -> Result<(), ScenarioError> {
+pub(crate) fn validate_worm_rig(
+    s: &crate::schema::Scenario,
+    file: &str,
+) -> Result<(), ScenarioError> {
     use crate::schema::TrajectoryConfig;
     let circle = match &s.trajectory {
         Some(TrajectoryConfig::GuidedCircle(c)) => Some(c),
@@ -174,7 +177,10 @@ mod tests {
 
     #[test]
     fn the_plant_and_path_must_belong_together() {
-        let e = err("kind = \"guided_circle\"", "kind = \"suresh_circle\"\nomega_rad_s = 1.0");
+        let e = err(
+            "kind = \"guided_circle\"",
+            "kind = \"suresh_circle\"\nomega_rad_s = 1.0",
+        );
         assert!(e.contains("trajectory"), "{e}");
         let e = err("duration_s = 60.0", "# no duration");
         assert!(e.contains("timing.duration_s"), "{e}");

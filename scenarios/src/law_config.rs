@@ -41,20 +41,20 @@ impl DisturbanceConfig {
     /// Checks the table found at `field` (e.g. "plant.disturbance").
     pub fn validate(&self, field: &str, file: &str) -> Result<(), ScenarioError> {
         let d = self;
-    all_non_negative(file, &format!("{field}.amplitude"), &d.amplitude, "N m")?;
-    non_negative(
-        file,
-        &format!("{field}.omega_rad_s"),
-        d.omega_rad_s,
-        "rad/s",
-    )?;
-    all_finite(file, &format!("{field}.phase_rad"), &[d.phase_rad], "rad")?;
-    non_negative(
-        file,
-        &format!("{field}.sign_smoothing_rad_s"),
-        d.sign_smoothing_rad_s,
-        "rad/s",
-    )
+        all_non_negative(file, &format!("{field}.amplitude"), &d.amplitude, "N m")?;
+        non_negative(
+            file,
+            &format!("{field}.omega_rad_s"),
+            d.omega_rad_s,
+            "rad/s",
+        )?;
+        all_finite(file, &format!("{field}.phase_rad"), &[d.phase_rad], "rad")?;
+        non_negative(
+            file,
+            &format!("{field}.sign_smoothing_rad_s"),
+            d.sign_smoothing_rad_s,
+            "rad/s",
+        )
     }
 }
 

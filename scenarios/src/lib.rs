@@ -27,8 +27,6 @@ pub use builtin::{
     builtin_arm, builtin_scenario, BUILTIN_ARMS, BUILTIN_SCENARIOS, DEFAULT_SCENARIO,
 };
 pub use error::ScenarioError;
-/// The TOML crate the `[law]` table is written in (`Scenario::law` is a `toml::Table`).
-pub use toml;
 pub use guided_path::{validate_guided_circle, validate_guided_circle_reach, GuidedCircleConfig};
 pub use law_config::{ActuatorConfig, DisturbanceConfig};
 pub use operator_config::{validate_operator, OperatorConfig, PushRule};
@@ -38,6 +36,8 @@ pub use schema::{
     ControllerConfig, PlantConfig, PlantModel, RtSection, SafetyConfig, Scenario, TimingConfig,
     TrajectoryConfig, TriggerMode, VelocityEstimatorConfig, MIN_DEFAULT_COMMAND_TIMEOUT_NS,
 };
+/// The TOML crate the `[law]` table is written in (`Scenario::law` is a `toml::Table`).
+pub use toml;
 pub use trajectory_config::{MatsuokaConfig, SureshCircleConfig, XyStepsConfig, MAX_STEP_TARGETS};
 pub use worm_plant::{
     validate_dual_worm_plant, validate_worm_table, DualWormPlantConfig, DualWormSensorConfig,

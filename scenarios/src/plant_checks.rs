@@ -152,7 +152,6 @@ pub(crate) fn validate_plant_parts(s: &Scenario, file: &str) -> Result<(), Scena
     Ok(())
 }
 
-
 #[cfg(test)]
 mod tests {
     use crate::{AngleFrame, Scenario, TrajectoryConfig, BUILTIN_SCENARIOS};

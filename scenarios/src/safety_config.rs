@@ -1,7 +1,7 @@
 //! `[safety]`: the controller-side watchdog's limits, with defaults chosen for this host.
 
-use crate::error::ScenarioError;
 use crate::checks::invalid;
+use crate::error::ScenarioError;
 use serde::{Deserialize, Serialize};
 
 /// `[safety]`.

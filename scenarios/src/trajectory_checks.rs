@@ -73,4 +73,3 @@ pub(crate) fn validate_trajectory(t: &TrajectoryConfig, file: &str) -> Result<()
     }
     Ok(())
 }
-

@@ -5,15 +5,15 @@
 
 use crate::builtin::{builtin_arm, builtin_scenario};
 use crate::checks::invalid;
-use crate::error::ScenarioError;
 use crate::checks::positive;
+use crate::error::ScenarioError;
 use crate::law_config::ActuatorConfig;
 use crate::plant_parts::AngleFrame;
 use crate::schema::{
     ControllerConfig, Scenario, TimingConfig, TrajectoryConfig, VelocityEstimatorConfig,
 };
-use arm_model::{frame_b_to_a, Vec2};
 use arm_model::ArmParams;
+use arm_model::{frame_b_to_a, Vec2};
 use std::path::Path;
 
 /// toml's messages span several lines (with a source excerpt); a scenario error is one line.
@@ -84,7 +84,10 @@ impl Scenario {
 
     /// The `[law]` table as the law's settings type `T` (the controller's law registry calls
     /// this for the law `controller.law` names); a wrong or unknown key names `law`.
-    pub fn law_settings<T: serde::de::DeserializeOwned>(&self, file: &str) -> Result<T, ScenarioError> {
+    pub fn law_settings<T: serde::de::DeserializeOwned>(
+        &self,
+        file: &str,
+    ) -> Result<T, ScenarioError> {
         toml::Value::Table(self.law.clone())
             .try_into()
             .map_err(|e: toml::de::Error| ScenarioError::Syntax {
@@ -128,7 +131,8 @@ impl Scenario {
         if let Some(t) = &self.trajectory {
             crate::trajectory_checks::validate_trajectory(t, file)?;
         }
-        let timed = matches!(&self.trajectory, Some(t) if !matches!(t, TrajectoryConfig::GuidedCircle(_)));
+        let timed =
+            matches!(&self.trajectory, Some(t) if !matches!(t, TrajectoryConfig::GuidedCircle(_)));
         if !timed && self.timing.duration_s.is_none() {
             return Err(invalid(
                 file,
@@ -298,7 +302,12 @@ fn finite_numbers(t: &toml::Table, at: &str, file: &str) -> Result<(), ScenarioE
 
 fn validate_controller(c: &ControllerConfig, file: &str) -> Result<(), ScenarioError> {
     if c.law.trim().is_empty() {
-        return Err(invalid(file, "controller.law", "\"\"", "name a law (e.g. \"method1\")"));
+        return Err(invalid(
+            file,
+            "controller.law",
+            "\"\"",
+            "name a law (e.g. \"method1\")",
+        ));
     }
     match c.velocity {
         VelocityEstimatorConfig::Observer { bandwidth_hz } => {
@@ -341,7 +350,6 @@ fn to_frame_a(mut s: Scenario) -> Scenario {
     }
     s
 }
-
 
 #[cfg(test)]
 mod tests {
@@ -401,7 +409,9 @@ mod tests {
 
     #[test]
     fn a_law_table_in_the_old_shape_gets_one_error_naming_the_new_key() {
-        let e = with("[law]", "[controller.method1]").unwrap_err().to_string();
+        let e = with("[law]", "[controller.method1]")
+            .unwrap_err()
+            .to_string();
         assert!(
             e.contains("bad.toml")
                 && e.contains("controller.method1")
@@ -427,9 +437,16 @@ mod tests {
         let s = Scenario::builtin("default").unwrap();
         assert_eq!(s.controller.law, "method1");
         let e = s.law_settings::<Gains>("x.toml");
-        assert!(e.is_err(), "unknown keys (kd, elbow) are the law's to refuse");
+        assert!(
+            e.is_err(),
+            "unknown keys (kd, elbow) are the law's to refuse"
+        );
         let text = with("kp = 6000.0", "kp = -1.0").unwrap().law["kp"].clone();
-        assert_eq!(text.as_float(), Some(-1.0), "the scenario crate does not judge law values");
+        assert_eq!(
+            text.as_float(),
+            Some(-1.0),
+            "the scenario crate does not judge law values"
+        );
     }
 
     #[test]

@@ -14,7 +14,10 @@ fn run(observer: WobNominal) -> (f64, Option<String>) {
         WobNominal::ScalarMass => "scalar_mass",
         WobNominal::CartesianMass => "cartesian_mass",
     };
-    s.law.insert("observer".to_string(), scenarios::toml::Value::String(name.to_string()));
+    s.law.insert(
+        "observer".to_string(),
+        scenarios::toml::Value::String(name.to_string()),
+    );
     let mut max_err: f64 = 0.0;
     let report = tools::simulate::run_lockstep(&s, "test", |f| {
         max_err = max_err.max((f.x_ref[0] - f.x[0]).hypot(f.x_ref[1] - f.x[1]));

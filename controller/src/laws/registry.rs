@@ -78,7 +78,11 @@ pub fn probe(
     s: &Scenario,
     t_s: f64,
     dq: arm_model::Vec2,
-) -> Option<(Box<dyn ControlLaw>, super::Measurement, Option<crate::trajectory::Reference>)> {
+) -> Option<(
+    Box<dyn ControlLaw>,
+    super::Measurement,
+    Option<crate::trajectory::Reference>,
+)> {
     let law = build(s, &s.name).ok()?;
     let mut trajectory = s
         .trajectory

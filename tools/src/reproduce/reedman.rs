@@ -202,7 +202,9 @@ fn progress(
 pub fn tracking(r: &RunResult, s: &Scenario) -> Result<Tracking, ToolError> {
     let (circle, _) = circle_of(s)?;
     let lap = circle.lap_length();
-    let laps = ReedmanConfig::from_scenario(s, &format!("scenario {}", s.name))?.0.laps;
+    let laps = ReedmanConfig::from_scenario(s, &format!("scenario {}", s.name))?
+        .0
+        .laps;
     let refs = progress(&r.samples, &circle, |x| x.x_ref);
     let tips = progress(&r.samples, &circle, |x| x.tip);
     let s0 = refs.first().copied().unwrap_or(0.0);

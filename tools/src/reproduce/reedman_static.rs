@@ -5,8 +5,8 @@
 
 use crate::error::ToolError;
 use arm_model::{Arm, Vec2};
-use plant_emulator::dual_worm::{DriveKind, DualWormEmulator, RigSpec};
 use controller::laws::p000_guided::ReedmanConfig;
+use plant_emulator::dual_worm::{DriveKind, DualWormEmulator, RigSpec};
 use scenarios::{OperatorConfig, PushRule, Scenario, TrajectoryConfig};
 use serde::Serialize;
 

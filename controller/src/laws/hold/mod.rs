@@ -268,7 +268,7 @@ mod tests {
     #[test]
     fn it_reaches_home_without_exceeding_the_speed_bound() {
         let arm = arm("microbox");
-        let q0 = Vec2::new(0.0, 0.5236);
+        let q0 = Vec2::new(0.0, 0.5);
         let home = [0.6, 1.2];
         let mut law = Hold::new(&arm, config(Some(home)));
         let states = run(&mut law, &arm, q0, 4.0);
