@@ -10,9 +10,11 @@
 
 mod builtin;
 pub mod checks;
+mod controller_checks;
 mod error;
 mod guided_path;
 mod law_config;
+mod law_table;
 mod operator_config;
 mod plant_checks;
 mod plant_parts;

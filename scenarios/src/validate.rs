@@ -5,19 +5,15 @@
 
 use crate::builtin::{builtin_arm, builtin_scenario};
 use crate::checks::invalid;
-use crate::checks::positive;
 use crate::error::ScenarioError;
-use crate::law_config::ActuatorConfig;
 use crate::plant_parts::AngleFrame;
-use crate::schema::{
-    ControllerConfig, Scenario, TimingConfig, TrajectoryConfig, VelocityEstimatorConfig,
-};
+use crate::schema::{Scenario, TimingConfig, TrajectoryConfig};
 use arm_model::ArmParams;
 use arm_model::{frame_b_to_a, Vec2};
 use std::path::Path;
 
 /// toml's messages span several lines (with a source excerpt); a scenario error is one line.
-fn one_line(text: &str) -> String {
+pub(crate) fn one_line(text: &str) -> String {
     text.split_whitespace().collect::<Vec<_>>().join(" ")
 }
 
@@ -69,7 +65,7 @@ impl Scenario {
             reason: e.to_string(),
         })?;
         table.insert("arm".to_string(), arm_value);
-        refuse_old_law_tables(&table, file)?;
+        crate::law_table::refuse_old_law_tables(&table, file)?;
         let scenario: Scenario =
             toml::Value::Table(table)
                 .try_into()
@@ -80,24 +76,6 @@ impl Scenario {
         let scenario = to_frame_a(scenario);
         scenario.validate(file)?;
         Ok(scenario)
-    }
-
-    /// The `[law]` table as the law's settings type `T` (the controller's law registry calls
-    /// this for the law `controller.law` names); a wrong or unknown key names `law`.
-    pub fn law_settings<T: serde::de::DeserializeOwned>(
-        &self,
-        file: &str,
-    ) -> Result<T, ScenarioError> {
-        toml::Value::Table(self.law.clone())
-            .try_into()
-            .map_err(|e: toml::de::Error| ScenarioError::Syntax {
-                file: file.to_string(),
-                reason: format!(
-                    "[law] (the settings of law = \"{}\"): {}",
-                    self.controller.law,
-                    one_line(e.message())
-                ),
-            })
     }
 
     /// The resolved scenario as a self-contained TOML file.
@@ -126,8 +104,8 @@ impl Scenario {
             reason: e.to_string(),
         })?;
         validate_timing(&self.timing, file)?;
-        validate_controller(&self.controller, file)?;
-        finite_numbers(&self.law, "law", file)?;
+        crate::controller_checks::validate_controller(&self.controller, file)?;
+        crate::law_table::finite_numbers(&self.law, "law", file)?;
         if let Some(t) = &self.trajectory {
             crate::trajectory_checks::validate_trajectory(t, file)?;
         }
@@ -252,84 +230,6 @@ fn validate_timing(t: &TimingConfig, file: &str) -> Result<(), ScenarioError> {
             t.controller_phase,
             "must be in [0, 1)",
         ));
-    }
-    Ok(())
-}
-
-/// The keys `[controller]` has; any other table under it is a law's settings in the shape
-/// before the `[law]` table.
-const CONTROLLER_KEYS: [&str; 3] = ["law", "velocity", "actuator"];
-
-/// A file in the old shape (`[controller.<law>]`) gets one error naming the new key.
-fn refuse_old_law_tables(table: &toml::Table, file: &str) -> Result<(), ScenarioError> {
-    let Some(toml::Value::Table(c)) = table.get("controller") else {
-        return Ok(());
-    };
-    for (key, value) in c {
-        if value.is_table() && !CONTROLLER_KEYS.contains(&key.as_str()) {
-            return Err(invalid(
-                file,
-                &format!("controller.{key}"),
-                "a table",
-                &format!(
-                    "a law's settings now live in the top-level [law] table: move the keys of [controller.{key}] to [law] (its sub-tables to [law.<name>]) and keep law = \"...\" in [controller]"
-                ),
-            ));
-        }
-    }
-    Ok(())
-}
-
-/// Every number in a law's table must be finite: the law judges its values, but a NaN or an
-/// infinity is never a setting (and would not compare equal to itself after a round trip).
-fn finite_numbers(t: &toml::Table, at: &str, file: &str) -> Result<(), ScenarioError> {
-    fn check(v: &toml::Value, at: &str, file: &str) -> Result<(), ScenarioError> {
-        match v {
-            toml::Value::Float(x) if !x.is_finite() => {
-                Err(invalid(file, at, x, "must be a finite number"))
-            }
-            toml::Value::Array(a) => a
-                .iter()
-                .enumerate()
-                .try_for_each(|(i, x)| check(x, &format!("{at}[{i}]"), file)),
-            toml::Value::Table(t) => finite_numbers(t, at, file),
-            _ => Ok(()),
-        }
-    }
-    t.iter()
-        .try_for_each(|(k, v)| check(v, &format!("{at}.{k}"), file))
-}
-
-fn validate_controller(c: &ControllerConfig, file: &str) -> Result<(), ScenarioError> {
-    if c.law.trim().is_empty() {
-        return Err(invalid(
-            file,
-            "controller.law",
-            "\"\"",
-            "name a law (e.g. \"method1\")",
-        ));
-    }
-    match c.velocity {
-        VelocityEstimatorConfig::Observer { bandwidth_hz } => {
-            positive(file, "controller.velocity.bandwidth_hz", bandwidth_hz, "Hz")?
-        }
-        VelocityEstimatorConfig::FilteredDifference { cutoff_hz } => {
-            positive(file, "controller.velocity.cutoff_hz", cutoff_hz, "Hz")?
-        }
-        _ => {}
-    }
-    if let ActuatorConfig::MotorCurrent {
-        torque_constant,
-        gear_ratio,
-    } = c.actuator
-    {
-        positive(
-            file,
-            "controller.actuator.torque_constant",
-            torque_constant,
-            "N m/A",
-        )?;
-        positive(file, "controller.actuator.gear_ratio", gear_ratio, "")?;
     }
     Ok(())
 }

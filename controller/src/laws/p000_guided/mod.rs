@@ -31,25 +31,9 @@ pub use velocity_law::VelocityLaw;
 pub use worm_model::WormJointModel;
 
 use arm_model::{Arm, IkError, Vec2};
+use crate::laws::Measurement;
 use armloop_rt::GuidanceEvent;
 use scenarios::{GuidedCircleConfig, HandleConfig};
-
-/// What the law reads each cycle (from the sensor frame).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct ReedmanInput {
-    /// Joint angles from the encoders (rad).
-    pub q: Vec2,
-    /// Estimated joint rates (rad/s).
-    pub dq: Vec2,
-    /// Strain-gauge link torques tau_act (N m).
-    pub tau_act: Vec2,
-    /// Armature currents (A): alpha1, beta1, alpha2, beta2.
-    pub motor_current: [f64; 4],
-    /// The handle's force sensor (N).
-    pub handle_force: Vec2,
-    /// The dead-man switch is closed.
-    pub deadman_closed: bool,
-}
 
 /// Events of one cycle, for the controller's EventLog.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -175,8 +159,9 @@ impl ReedmanGuided {
         self.path.direction(if at_end { s - 2e-9 } else { s })
     }
 
-    /// One cycle of `dt` seconds.
-    pub fn step(&mut self, input: &ReedmanInput, dt: f64) -> Result<ReedmanOutput, IkError> {
+    /// One cycle of `dt` seconds on the whole measurement `input` (encoders, gauges,
+    /// armature currents, handle).
+    pub fn step(&mut self, input: &Measurement, dt: f64) -> Result<ReedmanOutput, IkError> {
         if !self.started {
             // The path parameter starts at the path point nearest the arm.
             self.s = self.path.nearest(self.arm.forward(input.q));

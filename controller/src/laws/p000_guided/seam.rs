@@ -4,7 +4,7 @@
 //! allocating, and brakes at once on a fault (the worms self-lock). Its path is its own
 //! (advanced by the user's force), so it takes no time reference.
 
-use super::{ReedmanConfig, ReedmanGuided, ReedmanInput};
+use super::{ReedmanConfig, ReedmanGuided};
 use crate::laws::{
     Command, ControlLaw, Demand, DemandKind, LawContext, LawError, Measurement, StopPolicy,
 };
@@ -101,19 +101,8 @@ impl ControlLaw for Guided {
         dt: f64,
         ctx: &mut LawContext<'_>,
     ) -> Result<Command, LawError> {
-        let input = ReedmanInput {
-            q: m.q,
-            dq: m.dq,
-            tau_act: m.tau_act,
-            motor_current: m.motor_current,
-            handle_force: m.handle_force,
-            deadman_closed: m.deadman_closed,
-        };
-        let out = self
-            .law
-            .step(&input, dt)
-            .map_err(LawError::PathUnreachable)?;
-        let force = input.handle_force.norm();
+        let out = self.law.step(m, dt).map_err(LawError::PathUnreachable)?;
+        let force = m.handle_force.norm();
         for (kind, reason) in out.events.list().into_iter().flatten() {
             ctx.event(kind.as_str(), reason, force);
         }

@@ -14,8 +14,9 @@ fn law() -> (ReedmanGuided, Arm) {
 }
 
 /// An input where the arm sits exactly at `q` and the user pushes `force` there.
-fn input(arm: &Arm, q: Vec2, force: Vec2, deadman: bool) -> ReedmanInput {
-    ReedmanInput {
+fn input(arm: &Arm, q: Vec2, force: Vec2, deadman: bool) -> Measurement {
+    Measurement {
+        t_s: 0.0,
         q,
         dq: Vec2::zeros(),
         tau_act: arm.jacobian(q).transpose() * force,
