@@ -29,12 +29,11 @@ pub struct LawOutput {
     pub q_ref: Vec2,
 }
 
-/// A law that tracks a reference with joint torques.
-pub trait Tracker: std::fmt::Debug + Send {
+/// A law that tracks a reference with joint torques. Its state (integrators, observers) is
+/// plain data: [`Tracking`] resets it by restoring the law as built.
+pub trait Tracker: std::fmt::Debug + Send + Clone {
     /// One step of length `dt` (s).
     fn track(&mut self, input: &LawInput, dt: f64) -> Result<LawOutput, LawError>;
-    /// Forgets the law's state (integrators, observers).
-    fn reset(&mut self) {}
 }
 
 /// The joint reference shown in telemetry for a Cartesian law: IK of the tip reference on the
@@ -47,6 +46,8 @@ pub(crate) fn q_ref_for_telemetry(arm: &Arm, r: &Reference, q: Vec2) -> Vec2 {
 #[derive(Debug)]
 pub struct Tracking<L> {
     law: L,
+    /// The law as built, for `reset`.
+    start: L,
     arm: Arm,
     name: &'static str,
     description: String,
@@ -58,6 +59,7 @@ impl<L: Tracker> Tracking<L> {
     /// references on `elbow`, on the controller's nominal `arm` (for the telemetry x_ref).
     pub fn new(law: L, arm: &Arm, name: &'static str, description: String, elbow: Elbow) -> Self {
         Self {
+            start: law.clone(),
             law,
             arm: arm.clone(),
             name,
@@ -109,6 +111,67 @@ impl<L: Tracker> ControlLaw for Tracking<L> {
     }
 
     fn reset(&mut self) {
-        self.law.reset();
+        self.law = self.start.clone();
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::joint_reference::JointRef;
+    use armloop_rt::EventLog;
+
+    /// A law whose output depends on its history: an integrator of the joint-1 error.
+    #[derive(Debug, Clone)]
+    struct Integrator(f64);
+
+    impl Tracker for Integrator {
+        fn track(&mut self, input: &LawInput, dt: f64) -> Result<LawOutput, LawError> {
+            let r = input
+                .reference
+                .joint(&Arm::new(&arm_params()), Elbow::Positive)?;
+            self.0 += (r.q[0] - input.q[0]) * dt;
+            Ok(LawOutput {
+                tau: Vec2::new(self.0, 0.0),
+                q_ref: r.q,
+            })
+        }
+    }
+
+    fn arm_params() -> arm_model::ArmParams {
+        arm_model::ArmParams::from_toml_str(scenarios::builtin_arm("microbox").unwrap(), "microbox")
+            .unwrap()
+    }
+
+    #[test]
+    fn reset_restores_the_law_as_built_and_a_missing_reference_is_an_error() {
+        let arm = Arm::new(&arm_params());
+        let mut law = Tracking::new(Integrator(0.0), &arm, "i", "i".into(), Elbow::Positive);
+        let m = Measurement {
+            t_s: 0.0,
+            q: Vec2::zeros(),
+            dq: Vec2::zeros(),
+            tau_act: Vec2::zeros(),
+            motor_current: [0.0; 4],
+            handle_force: Vec2::zeros(),
+            deadman_closed: false,
+        };
+        let r = Reference::Joint(JointRef {
+            q: Vec2::new(1.0, 0.5),
+            dq: Vec2::zeros(),
+            ddq: Vec2::zeros(),
+        });
+        let mut events = EventLog::with_capacity(4);
+        let mut ctx = LawContext::new(0, &mut events);
+        let first = law.step(&m, Some(&r), 0.1, &mut ctx).unwrap();
+        let second = law.step(&m, Some(&r), 0.1, &mut ctx).unwrap();
+        assert_ne!(first.demand, second.demand, "the law keeps state");
+        law.reset();
+        assert_eq!(law.step(&m, Some(&r), 0.1, &mut ctx).unwrap(), first);
+        assert_eq!(first.x_ref, arm.forward(Vec2::new(1.0, 0.5)));
+        assert_eq!(
+            law.step(&m, None, 0.1, &mut ctx),
+            Err(LawError::NoReference)
+        );
     }
 }
