@@ -36,6 +36,30 @@ pub trait Tracker: std::fmt::Debug + Send + Clone {
     fn track(&mut self, input: &LawInput, dt: f64) -> Result<LawOutput, LawError>;
 }
 
+/// Implements [`Tracker`] for laws whose inherent `step(&LawInput, dt)` is their tracking
+/// step (the laws of 001 and 002), so none of them repeats the forwarding.
+macro_rules! tracks_by_step {
+    ($($law:ty),* $(,)?) => {
+        $(
+            impl $crate::laws::Tracker for $law {
+                fn track(
+                    &mut self,
+                    input: &$crate::laws::LawInput,
+                    dt: f64,
+                ) -> Result<$crate::laws::LawOutput, $crate::laws::LawError> {
+                    self.step(input, dt)
+                }
+            }
+        )*
+    };
+}
+pub(crate) use tracks_by_step;
+
+/// A pair of a settings table as a 2-vector.
+pub(crate) fn v2(v: [f64; 2]) -> Vec2 {
+    Vec2::new(v[0], v[1])
+}
+
 /// The joint reference shown in telemetry for a Cartesian law: IK of the tip reference on the
 /// positive branch, or the measured angles where the IK fails.
 pub(crate) fn q_ref_for_telemetry(arm: &Arm, r: &Reference, q: Vec2) -> Vec2 {

@@ -12,26 +12,12 @@ pub use ct_pd::CtPd;
 pub use ct_pid::CtPid;
 pub use nominal::n_vector;
 
-use super::tracking::{Tracker, Tracking};
-use super::{ControlLaw, LawError, LawInput, LawOutput};
-use arm_model::{Arm, Vec2};
+use super::tracking::{tracks_by_step, v2, Tracking};
+use super::ControlLaw;
+use arm_model::Arm;
 use scenarios::{Scenario, ScenarioError};
 
-fn v2(v: [f64; 2]) -> Vec2 {
-    Vec2::new(v[0], v[1])
-}
-
-impl Tracker for CtPid {
-    fn track(&mut self, input: &LawInput, dt: f64) -> Result<LawOutput, LawError> {
-        self.step(input, dt)
-    }
-}
-
-impl Tracker for CtPd {
-    fn track(&mut self, input: &LawInput, dt: f64) -> Result<LawOutput, LawError> {
-        self.step(input, dt)
-    }
-}
+tracks_by_step!(CtPid, CtPd);
 
 /// `law = "ct_pid"` from the scenario's `[law]` table, on the nominal `arm`.
 pub fn ct_pid(s: &Scenario, arm: &Arm, file: &str) -> Result<Box<dyn ControlLaw>, ScenarioError> {

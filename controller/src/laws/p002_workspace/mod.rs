@@ -14,32 +14,12 @@ pub use method2::{CartesianCommand, Method2};
 pub use method3::Method3;
 pub use wob::WorkspaceObserver;
 
-use super::tracking::{Tracker, Tracking};
-use super::{ControlLaw, LawError, LawInput, LawOutput};
-use arm_model::{Arm, Elbow, Vec2};
+use super::tracking::{tracks_by_step, v2, Tracking};
+use super::ControlLaw;
+use arm_model::{Arm, Elbow};
 use scenarios::{Scenario, ScenarioError};
 
-fn v2(v: [f64; 2]) -> Vec2 {
-    Vec2::new(v[0], v[1])
-}
-
-impl Tracker for Method1 {
-    fn track(&mut self, input: &LawInput, dt: f64) -> Result<LawOutput, LawError> {
-        self.step(input, dt)
-    }
-}
-
-impl Tracker for Method2 {
-    fn track(&mut self, input: &LawInput, dt: f64) -> Result<LawOutput, LawError> {
-        self.step(input, dt)
-    }
-}
-
-impl Tracker for Method3 {
-    fn track(&mut self, input: &LawInput, dt: f64) -> Result<LawOutput, LawError> {
-        self.step(input, dt)
-    }
-}
+tracks_by_step!(Method1, Method2, Method3);
 
 /// `law = "method1"` from the scenario's `[law]` table, on the nominal `arm`.
 pub fn method1(s: &Scenario, arm: &Arm, file: &str) -> Result<Box<dyn ControlLaw>, ScenarioError> {
