@@ -5,7 +5,6 @@
 //! sensors), a velocity sensor if the scenario has one; the worm-driven rig answers for itself.
 
 use crate::dc_motor::DcMotor;
-use crate::disturbance::Disturbance;
 use crate::dual_worm::DualWormEmulator;
 use crate::encoder::Encoder;
 use crate::friction::JointFriction;
@@ -47,7 +46,9 @@ impl EmulatedArm {
         };
         let loads = Loads::new(
             p.friction.as_ref().map(JointFriction::from_config),
-            p.disturbance.as_ref().map(Disturbance::from_config),
+            p.disturbance
+                .as_ref()
+                .map(scenarios::DisturbanceConfig::model),
             motors,
         );
         let plant = RigidArm::new(&s.arm, p.initial_q, p.initial_dq, p.substeps).with_loads(loads);

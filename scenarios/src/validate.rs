@@ -1,18 +1,19 @@
-//! Loading a scenario: TOML → arm resolution → typed schema → value checks. Every error names
-//! the file, the field and what is allowed; a scenario that loads is safe to start.
+//! Loading a scenario: TOML → arm resolution → typed schema → value checks of the common
+//! sections (timing, real-time set-up, controller interface, trajectory, plant, safety). Every
+//! error names the file, the field and what is allowed. The `[law]` table is the law's own:
+//! the controller's law registry deserializes and checks it (see [`Scenario::law_settings`]).
 
 use crate::builtin::{builtin_arm, builtin_scenario};
-pub(crate) use crate::checks::invalid;
+use crate::checks::invalid;
 use crate::error::ScenarioError;
-use crate::schema::{
-    ControllerConfig, LawKind, PlantConfig, Scenario, TimingConfig, TrajectoryConfig,
-    VelocityEstimatorConfig,
-};
+use crate::plant_parts::AngleFrame;
+use crate::schema::{Scenario, TimingConfig, TrajectoryConfig};
 use arm_model::ArmParams;
+use arm_model::{frame_b_to_a, Vec2};
 use std::path::Path;
 
 /// toml's messages span several lines (with a source excerpt); a scenario error is one line.
-fn one_line(text: &str) -> String {
+pub(crate) fn one_line(text: &str) -> String {
     text.split_whitespace().collect::<Vec<_>>().join(" ")
 }
 
@@ -64,6 +65,7 @@ impl Scenario {
             reason: e.to_string(),
         })?;
         table.insert("arm".to_string(), arm_value);
+        crate::law_table::refuse_old_law_tables(&table, file)?;
         let scenario: Scenario =
             toml::Value::Table(table)
                 .try_into()
@@ -71,7 +73,7 @@ impl Scenario {
                     file: file.to_string(),
                     reason: one_line(&e.to_string()),
                 })?;
-        let scenario = crate::validate_parts::to_frame_a(scenario);
+        let scenario = to_frame_a(scenario);
         scenario.validate(file)?;
         Ok(scenario)
     }
@@ -102,11 +104,24 @@ impl Scenario {
             reason: e.to_string(),
         })?;
         validate_timing(&self.timing, file)?;
-        validate_controller(&self.controller, file)?;
-        validate_trajectory(&self.trajectory, file)?;
-        validate_plant(&self.plant, file)?;
-        crate::validate_parts::validate_plant_parts(self, file)?;
-        crate::reedman_config::validate_scenario(self, file)?;
+        crate::controller_checks::validate_controller(&self.controller, file)?;
+        crate::law_table::finite_numbers(&self.law, "law", file)?;
+        if let Some(t) = &self.trajectory {
+            crate::trajectory_checks::validate_trajectory(t, file)?;
+        }
+        let timed =
+            matches!(&self.trajectory, Some(t) if !matches!(t, TrajectoryConfig::GuidedCircle(_)));
+        if !timed && self.timing.duration_s.is_none() {
+            return Err(invalid(
+                file,
+                "timing.duration_s",
+                "missing",
+                "without a time trajectory (none, or a guided path the user paces) the run has no length in time: give it in s",
+            ));
+        }
+        crate::plant_checks::validate_plant(&self.plant, file)?;
+        crate::plant_checks::validate_plant_parts(self, file)?;
+        crate::guided_path::validate_worm_rig(self, file)?;
         self.safety.validate(file)?;
         for (who, rt) in [
             ("rt.controller", &self.rt.controller),
@@ -171,14 +186,6 @@ fn resolve_arm(v: toml::Value, file: &str, base: &Path) -> Result<ArmParams, Sce
     }
 }
 
-fn finite_positive(file: &str, field: &str, v: f64, allowed: &str) -> Result<(), ScenarioError> {
-    if v.is_finite() && v > 0.0 {
-        Ok(())
-    } else {
-        Err(invalid(file, field, v, allowed))
-    }
-}
-
 fn validate_timing(t: &TimingConfig, file: &str) -> Result<(), ScenarioError> {
     if !(100..=10_000).contains(&t.period_us) {
         return Err(invalid(
@@ -227,118 +234,21 @@ fn validate_timing(t: &TimingConfig, file: &str) -> Result<(), ScenarioError> {
     Ok(())
 }
 
-fn validate_controller(c: &ControllerConfig, file: &str) -> Result<(), ScenarioError> {
-    match c.law {
-        LawKind::Method1 => {
-            let m = c.method1.as_ref().ok_or_else(|| {
-                invalid(
-                    file,
-                    "controller.method1",
-                    "missing",
-                    "law = \"method1\" needs a [controller.method1] table with kp and kd",
-                )
-            })?;
-            finite_positive(
-                file,
-                "controller.method1.kp",
-                m.kp,
-                "must be a finite number > 0 (1/s^2)",
-            )?;
-            finite_positive(
-                file,
-                "controller.method1.kd",
-                m.kd,
-                "must be a finite number > 0 (1/s)",
-            )?;
-            crate::validate_parts::method1_extras(m, file)?;
-        }
-        _ => crate::validate_parts::validate_law(c, file)?,
+/// Converts every angle written in frame B to frame A (SEEDS-SPEC §0.1), once, at load.
+fn to_frame_a(mut s: Scenario) -> Scenario {
+    if s.plant.initial_q_frame == AngleFrame::B {
+        let q = frame_b_to_a(Vec2::new(s.plant.initial_q[0], s.plant.initial_q[1]));
+        s.plant.initial_q = [q[0], q[1]];
+        s.plant.initial_q_frame = AngleFrame::A;
     }
-    crate::validate_parts::validate_estimator_and_actuator(c, file)?;
-    if let VelocityEstimatorConfig::FilteredDifference { cutoff_hz } = c.velocity {
-        finite_positive(
-            file,
-            "controller.velocity.cutoff_hz",
-            cutoff_hz,
-            "must be a finite number > 0 Hz",
-        )?;
-    }
-    Ok(())
-}
-
-fn validate_trajectory(t: &TrajectoryConfig, file: &str) -> Result<(), ScenarioError> {
-    match t {
-        TrajectoryConfig::MicroboxEllipse {
-            center,
-            semi_axes,
-            hold_s,
-        } => {
-            if !center.iter().all(|v| v.is_finite()) {
-                return Err(invalid(
-                    file,
-                    "trajectory.center",
-                    format!("{center:?}"),
-                    "must be finite (m)",
-                ));
-            }
-            for (i, a) in semi_axes.iter().enumerate() {
-                finite_positive(
-                    file,
-                    &format!("trajectory.semi_axes[{i}]"),
-                    *a,
-                    "must be a finite number > 0 m",
-                )?;
-            }
-            if !(hold_s.is_finite() && *hold_s >= 0.0) {
-                return Err(invalid(file, "trajectory.hold_s", hold_s, "must be >= 0 s"));
-            }
-        }
-        _ => crate::validate_parts::validate_trajectory(t, file)?,
-    }
-    Ok(())
-}
-
-fn validate_plant(p: &PlantConfig, file: &str) -> Result<(), ScenarioError> {
-    if !p
-        .initial_q
-        .iter()
-        .chain(p.initial_dq.iter())
-        .all(|v| v.is_finite())
-    {
-        return Err(invalid(
-            file,
-            "plant.initial_q/initial_dq",
-            format!("{:?} {:?}", p.initial_q, p.initial_dq),
-            "must be finite",
-        ));
-    }
-    if !(1..=1000).contains(&p.substeps) {
-        return Err(invalid(
-            file,
-            "plant.substeps",
-            p.substeps,
-            "must be 1..=1000",
-        ));
-    }
-    if p.encoder_counts_per_rev < 4 {
-        return Err(invalid(
-            file,
-            "plant.encoder_counts_per_rev",
-            p.encoder_counts_per_rev,
-            "must be >= 4 counts per revolution",
-        ));
-    }
-    if let Some(n) = p.command_timeout_periods {
-        if !(1..=1000).contains(&n) {
-            return Err(invalid(
-                file,
-                "plant.command_timeout_periods",
-                n,
-                "must be 1..=1000 periods",
-            ));
+    if let Some(TrajectoryConfig::Matsuoka(m)) = &mut s.trajectory {
+        if m.center_frame == AngleFrame::B {
+            let q = frame_b_to_a(Vec2::new(m.center[0], m.center[1]));
+            m.center = [q[0], q[1]];
+            m.center_frame = AngleFrame::A;
         }
     }
-    Ok(())
+    s
 }
 
 #[cfg(test)]
@@ -398,9 +308,45 @@ mod tests {
     }
 
     #[test]
-    fn negative_gains_are_refused() {
-        let e = with("kp = 6000.0", "kp = -1.0").unwrap_err().to_string();
-        assert!(e.contains("controller.method1.kp"), "{e}");
+    fn a_law_table_in_the_old_shape_gets_one_error_naming_the_new_key() {
+        let e = with("[law]", "[controller.method1]")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("bad.toml")
+                && e.contains("controller.method1")
+                && e.contains("top-level [law] table"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn a_law_table_with_a_nan_is_refused_by_path() {
+        let e = with("kp = 6000.0", "kp = nan").unwrap_err().to_string();
+        assert!(e.contains("law.kp") && e.contains("finite"), "{e}");
+    }
+
+    #[test]
+    fn the_law_table_reaches_the_law_as_written() {
+        #[derive(serde::Deserialize)]
+        #[serde(deny_unknown_fields)]
+        struct Gains {
+            #[allow(dead_code)]
+            kp: f64,
+        }
+        let s = Scenario::builtin("default").unwrap();
+        assert_eq!(s.controller.law, "method1");
+        let e = s.law_settings::<Gains>("x.toml");
+        assert!(
+            e.is_err(),
+            "unknown keys (kd, elbow) are the law's to refuse"
+        );
+        let text = with("kp = 6000.0", "kp = -1.0").unwrap().law["kp"].clone();
+        assert_eq!(
+            text.as_float(),
+            Some(-1.0),
+            "the scenario crate does not judge law values"
+        );
     }
 
     #[test]
