@@ -6,9 +6,11 @@
 pub mod microbox;
 pub mod reedman;
 pub mod reedman_plots;
+pub mod reedman_render;
 pub mod reedman_reversal;
 pub mod reedman_run;
 pub mod reedman_static;
+pub mod reedman_tracking;
 pub mod rows;
 pub mod runner;
 pub mod suresh;

@@ -6,14 +6,16 @@
 //! `reedman_run`, with plant truth); `--hil` also runs the pointer circle through the daemons.
 
 use super::reedman_plots;
+pub use super::reedman_render::render;
 use super::reedman_reversal::{self, ReversalResult};
 use super::reedman_run::{self, RunResult};
 use super::reedman_static::{self, StaticResult, UnpoweredResult};
+use super::reedman_tracking::{circle_of, tangent_outside_cone};
+pub use super::reedman_tracking::{tracking, Tracking};
 use crate::error::ToolError;
-use arm_model::{Arm, Vec2};
-use controller::laws::p000_guided::{GuidedCircle, ReedmanConfig};
+use arm_model::Vec2;
 use plant_emulator::dual_worm::DriveKind;
-use scenarios::{PushRule, Scenario, TrajectoryConfig};
+use scenarios::{PushRule, Scenario};
 use serde::Serialize;
 use std::path::Path;
 
@@ -39,39 +41,6 @@ pub const PAPER: PaperFigures = PaperFigures {
     static_deflection_x_mm_per_10n: 0.1,
 };
 
-/// Tracking of one guided run (true tip against P(s), the desired point).
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct Tracking {
-    /// Peak |P(s) - tip| (m).
-    pub max_error_m: f64,
-    /// Peak |e_x| (m).
-    pub max_x_error_m: f64,
-    /// Peak |e_y| (m).
-    pub max_y_error_m: f64,
-    /// RMS |e| over the run (m).
-    pub rms_error_m: f64,
-    /// Peak error of the tip the encoders report (the servo's own error, m).
-    pub max_encoder_error_m: f64,
-    /// Time at which the desired point completed the lap (s); None if it did not.
-    pub lap_time_s: Option<f64>,
-    /// Share of the lap the desired point completed within the run's fixed time.
-    pub progress_fraction: f64,
-    /// Share of the lap the true tip covered (angle about the centre).
-    pub tip_progress_fraction: f64,
-    /// Peak |e| within the joint-reversal windows (m).
-    pub reversal_error_m: f64,
-    /// Run length (s).
-    pub duration_s: f64,
-    /// Plant truth: periods with a joint moving against the sign of its link torque.
-    pub motion_against_user_samples: u64,
-    /// Plant truth: periods with a joint moving while released or |F_u| < F_u,min.
-    pub motion_without_user_samples: u64,
-    /// Controller events by kind.
-    pub events: std::collections::BTreeMap<String, u64>,
-    /// A fault that latched, if any.
-    pub fault: Option<String>,
-}
-
 /// One alarm test.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct AlarmResult {
@@ -79,6 +48,9 @@ pub struct AlarmResult {
     pub peak_force_n: f64,
     /// `force_over_max` events raised.
     pub force_over_max_events: u64,
+    /// The alarm threshold of the run's `[safety.handle] f_u_alarm` (N), for the table.
+    #[serde(skip)]
+    pub threshold_n: f64,
     pub tracking: Tracking,
 }
 
@@ -150,135 +122,6 @@ pub struct HilResult {
     pub motion_without_user_samples: Option<u64>,
 }
 
-fn circle_of(s: &Scenario) -> Result<(GuidedCircle, Arm), ToolError> {
-    let Some(TrajectoryConfig::GuidedCircle(c)) = &s.trajectory else {
-        return Err(ToolError::RunFailed(format!(
-            "{}: not a guided_circle scenario",
-            s.name
-        )));
-    };
-    let arm = Arm::new(&s.arm);
-    let (law, _) = ReedmanConfig::from_scenario(s, &format!("scenario {}", s.name))?;
-    let circle = GuidedCircle::new(c, &arm, law.elbow)
-        .map_err(|e| ToolError::RunFailed(format!("{}: {e}", s.name)))?;
-    Ok((circle, arm))
-}
-
-/// The desired point's path parameter along the run, unwrapped (m, from the path's start).
-fn progress(
-    samples: &[reedman_run::Sample],
-    circle: &GuidedCircle,
-    of: impl Fn(&reedman_run::Sample) -> Vec2,
-) -> Vec<f64> {
-    let lap = circle.lap_length();
-    let mut out = Vec::with_capacity(samples.len());
-    let mut last: Option<f64> = None;
-    for x in samples {
-        let s = circle.nearest(of(x));
-        let v = match last {
-            None => s,
-            Some(prev) => {
-                let base = prev - prev.rem_euclid(lap);
-                // The candidate nearest the previous value.
-                [base + s - lap, base + s, base + s + lap].into_iter().fold(
-                    f64::INFINITY,
-                    |best, c| {
-                        if (c - prev).abs() < (best - prev).abs() {
-                            c
-                        } else {
-                            best
-                        }
-                    },
-                )
-            }
-        };
-        out.push(v);
-        last = Some(v);
-    }
-    out
-}
-
-/// The tracking figures of one run.
-pub fn tracking(r: &RunResult, s: &Scenario) -> Result<Tracking, ToolError> {
-    let (circle, _) = circle_of(s)?;
-    let lap = circle.lap_length();
-    let laps = ReedmanConfig::from_scenario(s, &format!("scenario {}", s.name))?
-        .0
-        .laps;
-    let refs = progress(&r.samples, &circle, |x| x.x_ref);
-    let tips = progress(&r.samples, &circle, |x| x.tip);
-    let s0 = refs.first().copied().unwrap_or(0.0);
-    let reversals: Vec<f64> = circle.reversals().map(|(sr, _)| sr).collect();
-    let in_window = |sv: f64| {
-        reversals.iter().any(|&r0| {
-            (-1..=(laps.ceil() as i64 + 1)).any(|k| {
-                let r = r0 + k as f64 * lap;
-                sv >= r - REVERSAL_WINDOW_M.0 && sv <= r + REVERSAL_WINDOW_M.1
-            })
-        })
-    };
-    let mut t = Tracking {
-        max_error_m: 0.0,
-        max_x_error_m: 0.0,
-        max_y_error_m: 0.0,
-        rms_error_m: 0.0,
-        max_encoder_error_m: 0.0,
-        lap_time_s: None,
-        progress_fraction: 0.0,
-        tip_progress_fraction: 0.0,
-        reversal_error_m: 0.0,
-        duration_s: r.samples.last().map(|x| x.t).unwrap_or(0.0),
-        motion_against_user_samples: r.truth.motion_against_user,
-        motion_without_user_samples: r.truth.motion_without_user,
-        events: Default::default(),
-        fault: r.fault.clone(),
-    };
-    let mut sum2 = 0.0;
-    for (k, x) in r.samples.iter().enumerate() {
-        let e = x.x_ref - x.tip;
-        let n = e.norm();
-        t.max_error_m = t.max_error_m.max(n);
-        t.max_x_error_m = t.max_x_error_m.max(e[0].abs());
-        t.max_y_error_m = t.max_y_error_m.max(e[1].abs());
-        t.max_encoder_error_m = t.max_encoder_error_m.max((x.x_ref - x.tip_encoders).norm());
-        sum2 += n * n;
-        let done = (refs[k] - s0) / lap;
-        t.progress_fraction = t.progress_fraction.max(done.min(1.0));
-        t.tip_progress_fraction = t.tip_progress_fraction.max(((tips[k] - s0) / lap).min(1.0));
-        if t.lap_time_s.is_none() && done >= 1.0 - 1e-6 {
-            t.lap_time_s = Some(x.t);
-        }
-        if in_window(refs[k]) {
-            t.reversal_error_m = t.reversal_error_m.max(n);
-        }
-    }
-    if !r.samples.is_empty() {
-        t.rms_error_m = (sum2 / r.samples.len() as f64).sqrt();
-    }
-    for e in &r.events {
-        *t.events.entry(e.kind.clone()).or_insert(0) += 1;
-    }
-    Ok(t)
-}
-
-/// The share of the circle where a push along the tangent breaks eq. (1) for some joint.
-fn tangent_outside_cone(s: &Scenario) -> Result<f64, ToolError> {
-    let (circle, arm) = circle_of(s)?;
-    let n = 3600;
-    let mut outside = 0;
-    for k in 0..n {
-        let sv = circle.lap_length() * k as f64 / n as f64;
-        let pj = circle
-            .joint(sv)
-            .map_err(|e| ToolError::RunFailed(format!("{}: {e}", s.name)))?;
-        let tau = arm.jacobian(pj.q).transpose() * circle.tangent(sv);
-        if (0..2).any(|j| tau[j] * pj.dq_ds[j] <= 0.0) {
-            outside += 1;
-        }
-    }
-    Ok(outside as f64 / n as f64)
-}
-
 fn run_one(s: &Scenario, dir: &Path, plots: bool) -> Result<(RunResult, Tracking), ToolError> {
     std::fs::create_dir_all(dir).map_err(|e| ToolError::File {
         file: dir.display().to_string(),
@@ -340,6 +183,7 @@ pub fn reproduce(out: &Path, hil: bool) -> Result<ReedmanResult, ToolError> {
             .iter()
             .filter(|e| e.kind == "force_over_max")
             .count() as u64,
+        threshold_n: alarm.safety.handle.map(|h| h.f_u_alarm).unwrap_or(f64::NAN),
         tracking: alarm_t,
     };
 
@@ -490,105 +334,4 @@ fn hil_run(s: &Scenario, dir: &Path) -> Result<HilResult, ToolError> {
         motion_against_user_samples: count("motion_against_user"),
         motion_without_user_samples: count("motion_without_user"),
     })
-}
-
-fn mm(v: f64) -> String {
-    format!("{:.3}", v * 1e3)
-}
-
-/// The table beside the paper's figures.
-pub fn render(r: &ReedmanResult) -> String {
-    let p = &r.pointer_push;
-    let mut s = String::new();
-    s += "\n000 Reedman & Bouazza-Marouf, guided 50 mm circle on the dual-worm arm (true tip vs P(s))\n";
-    s += "  quantity                                   paper          here\n";
-    s += &format!(
-        "  peak |e| (mm), compliance on               < 1.6          {}\n",
-        mm(r.max_error_m)
-    );
-    s += &format!(
-        "  peak |e_x| (mm)                            <= 0.6         {}\n",
-        mm(r.max_x_error_m)
-    );
-    s += &format!(
-        "  peak |e_y| (mm)                            <= 1.5         {}\n",
-        mm(r.max_y_error_m)
-    );
-    s += &format!(
-        "  RMS |e| (mm)                               -              {}\n",
-        mm(r.rms_error_m)
-    );
-    s += &format!(
-        "  peak |e| (mm), compliance off              -              {}\n",
-        mm(r.pointer_push_rigid.max_error_m)
-    );
-    s += &format!(
-        "  static test, 10 N along y -> y (mm)        ~1.15          {:.3}\n",
-        r.static_deflection_y_mm_per_10n
-    );
-    s += &format!(
-        "  static test, 10 N along x -> x (mm)        ~0.1           {:.3}\n",
-        r.static_deflection_x_mm_per_10n
-    );
-    s += &format!(
-        "  lap time (s)                               -              {}\n",
-        r.lap_time_s
-            .map(|t| format!("{t:.1}"))
-            .unwrap_or_else(|| "not completed".to_string())
-    );
-    s += &format!(
-        "  lap share in {:.0} s: pointer / tangent      pointer works  {:.3} / {:.3}\n",
-        p.duration_s, r.pointer_push.progress_fraction, r.tangent_push.progress_fraction
-    );
-    s += &format!(
-        "  joint reversal test, error (mm): single / dual  no backlash  {} / {} (ratio {:.1})\n",
-        mm(r.reversal_error_single_worm_m),
-        mm(r.reversal_error_unwinding_m),
-        r.reversal_error_single_worm_m / r.reversal_error_unwinding_m.max(1e-12)
-    );
-    s += &format!(
-        "  circle, error near joint reversals (mm): single / dual (compliance off)   {} / {}\n",
-        mm(r.single_worm_rigid.reversal_error_m),
-        mm(r.pointer_push_rigid.reversal_error_m)
-    );
-    s += &format!(
-        "  motion against / without the user          none           {} / {} periods (all runs, plant truth)\n",
-        r.motion_against_user_samples, r.motion_without_user_samples
-    );
-    let range = |v: &[f64]| {
-        let lo = v.iter().copied().fold(f64::INFINITY, f64::min);
-        let hi = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-        format!("{}..{}", mm(lo), mm(hi))
-    };
-    s += &format!(
-        "  peak |e| (mm) over {} noise seeds: on / off compliance                  {} / {}\n",
-        r.seed_sweep.seeds.len(),
-        range(&r.seed_sweep.max_error_m),
-        range(&r.seed_sweep.max_error_rigid_m)
-    );
-    for u in [&r.unpowered_dual_worm, &r.unpowered_single_worm] {
-        s += &format!(
-            "  50 N unpowered, {:<11}: worm turned   none           {:.1e} rad; tip moved {} mm (compliance + backlash allow {})\n",
-            u.drive,
-            u.max_worm_rotation_rad,
-            mm(u.max_tip_displacement_m),
-            mm(u.allowed_m)
-        );
-    }
-    s += &format!(
-        "  alarm above {:.0} N                          alarm          {} force_over_max event(s)\n",
-        30.0, r.alarm.force_over_max_events
-    );
-    s += &format!(
-        "  tangent push outside eq. (1)'s cone        'no motion'    {:.0} % of the circle\n",
-        r.tangent_outside_cone_fraction * 100.0
-    );
-    if let Some(h) = &r.hil_pointer {
-        s += &format!(
-            "  HIL (daemons): peak encoder-side |e| {} mm, lap share {:.3}\n",
-            mm(h.max_encoder_error_m),
-            h.progress_fraction
-        );
-    }
-    s
 }
