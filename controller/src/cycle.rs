@@ -260,8 +260,8 @@ impl ControllerCycle {
                 self.law_fault = Some(fault);
                 events.push(Event {
                     t_ns: now_ns,
-                    source: "controller",
-                    kind: Fault::LimitExceeded.as_str(),
+                    source: armloop_rt::EventSource::Controller,
+                    kind: Fault::LimitExceeded.into(),
                     reason,
                     value: t_s,
                 });

@@ -103,8 +103,8 @@ impl DeadlineWatch {
                 self.fault = true;
                 events.push(Event {
                     t_ns: now_ns,
-                    source: "controller",
-                    kind: armloop_rt::Fault::DeadlineFault.as_str(),
+                    source: armloop_rt::EventSource::Controller,
+                    kind: armloop_rt::Fault::DeadlineFault.into(),
                     reason,
                     value: f64::from(value),
                 });

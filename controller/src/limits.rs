@@ -151,8 +151,8 @@ impl LimitWatch {
             self.fault = Some(reason);
             events.push(Event {
                 t_ns: now_ns,
-                source: "controller",
-                kind: armloop_rt::Fault::LimitExceeded.as_str(),
+                source: armloop_rt::EventSource::Controller,
+                kind: armloop_rt::Fault::LimitExceeded.into(),
                 reason,
                 value,
             });

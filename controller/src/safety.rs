@@ -2,7 +2,7 @@
 //! frames. A fault latches: the cycle commands a brake until the process is restarted.
 //! (Issue 5 extends this with the dead-man's handle, force, deadline and limit checks.)
 
-use armloop_rt::{Event, EventLog, Fault};
+use armloop_rt::{Event, EventLog, EventSource, Fault};
 use ipc_types::{sensor_status, SensorFrame};
 
 /// What the watchdog found this cycle.
@@ -36,7 +36,7 @@ pub struct SensorWatchdog {
     pub held_cycles: u64,
 }
 
-const SOURCE: &str = "controller";
+const SOURCE: EventSource = EventSource::Controller;
 
 impl SensorWatchdog {
     /// Faults after `stale_limit_cycles` cycles without a new sequence number, or after
@@ -94,7 +94,7 @@ impl SensorWatchdog {
             events.push(Event {
                 t_ns,
                 source: SOURCE,
-                kind: fault.as_str(),
+                kind: fault.into(),
                 reason,
                 value,
             });

@@ -8,7 +8,7 @@ use crate::laws::Demand;
 use crate::limits::{LimitWatch, Limits};
 use crate::safety::{SensorVerdict, SensorWatchdog};
 use arm_model::Vec2;
-use armloop_rt::{Event, EventLog, Fault, GuidanceEvent};
+use armloop_rt::{Event, EventLog, EventSource, Fault, GuidanceEvent};
 use ipc_types::{sensor_status, SensorFrame};
 
 /// The dead-man's handle and the user-force band (000 eq. (2)'s F_u,min; the alarm limit).
@@ -74,7 +74,7 @@ pub struct Watchdog {
     handle_state: HandleState,
 }
 
-const SOURCE: &str = "controller";
+const SOURCE: EventSource = EventSource::Controller;
 
 impl Watchdog {
     /// A watchdog with `c`.
@@ -148,7 +148,7 @@ impl Watchdog {
                 events.push(Event {
                     t_ns: now_ns,
                     source: SOURCE,
-                    kind: kind.as_str(),
+                    kind: kind.into(),
                     reason,
                     value: force,
                 });

@@ -16,7 +16,7 @@
 //! controller was silent, so that time is excused ([`CommandGuard::excuse_own_stall`]).
 
 use crate::hardware::Actuation;
-use armloop_rt::{Event, EventLog};
+use armloop_rt::{DriveEvent, Event, EventKind, EventLog, EventSource};
 use ipc_types::{command_flags, CommandFrame, CommandMode};
 
 /// Why the drive brakes.
@@ -71,7 +71,7 @@ pub struct CommandGuard {
     pub duplicates: u64,
 }
 
-const SOURCE: &str = "driver";
+const SOURCE: EventSource = EventSource::Driver;
 
 impl CommandGuard {
     /// A guard that brakes after `timeout_ns` without a fresh command, or after
@@ -112,7 +112,7 @@ impl CommandGuard {
                 events.push(Event {
                     t_ns: now_ns,
                     source: SOURCE,
-                    kind: "invalid_command",
+                    kind: EventKind::Drive(DriveEvent::InvalidCommand),
                     reason: "command rejected by validation (NaN/Inf, out of range, unknown mode or wrong protocol version)",
                     value: 0.0,
                 });
@@ -124,7 +124,7 @@ impl CommandGuard {
                 events.push(Event {
                     t_ns: now_ns,
                     source: SOURCE,
-                    kind: "invalid_command",
+                    kind: EventKind::Drive(DriveEvent::InvalidCommand),
                     reason: "braking: invalid commands in a row reached the limit",
                     value: f64::from(self.consecutive_invalid),
                 });
@@ -167,7 +167,7 @@ impl CommandGuard {
                     events.push(Event {
                         t_ns: now_ns,
                         source: SOURCE,
-                        kind: "rearmed",
+                        kind: EventKind::Rearmed,
                         reason: "explicit re-arm with a fresh valid command",
                         value: 0.0,
                     });
@@ -193,7 +193,7 @@ impl CommandGuard {
             events.push(Event {
                 t_ns: now_ns,
                 source: SOURCE,
-                kind: "invalid_command",
+                kind: EventKind::Drive(DriveEvent::InvalidCommand),
                 reason,
                 value: f64::from(self.consecutive_invalid),
             });
@@ -221,7 +221,7 @@ impl CommandGuard {
                 events.push(Event {
                     t_ns: now_ns,
                     source: SOURCE,
-                    kind: "command_stale",
+                    kind: EventKind::Drive(DriveEvent::CommandStale),
                     reason: "the controller process exited; braking",
                     value: 0.0,
                 });
@@ -249,7 +249,7 @@ impl CommandGuard {
             events.push(Event {
                 t_ns: now_ns,
                 source: SOURCE,
-                kind: "command_stale",
+                kind: EventKind::Drive(DriveEvent::CommandStale),
                 reason: "no fresh command within the command timeout (ns of the drive's own running time since the last)",
                 value: self.silent_ns(now_ns) as f64,
             });
@@ -305,7 +305,7 @@ mod tests {
             &mut ev,
         );
         assert!(matches!(g.decide(5 * MS, &mut ev), Decision::Apply(_)));
-        assert_eq!(ev.events().last().map(|e| e.kind), Some("rearmed"));
+        assert_eq!(ev.events().last().map(|e| e.kind.as_str()), Some("rearmed"));
     }
 
     #[test]

@@ -20,7 +20,7 @@ use crate::command_guard::{CommandGuard, Decision, DriveState};
 use crate::error::{HwError, Severity};
 use crate::hardware::{Capabilities, Hardware, ModeSet, ReadOutcome};
 use crate::sensor_frame::sensor_frame;
-use armloop_rt::{Clock, Event, EventLog};
+use armloop_rt::{Clock, DriveEvent, Event, EventKind, EventLog, EventSource};
 use ipc_types::{command_flags, CommandFrame, CommandMode, SensorFrame};
 
 /// Invalid commands in a row that brake the drive. One corrupt frame is a glitch: the drive
@@ -109,7 +109,7 @@ pub struct CoreCounters {
     pub refused_mode: u64,
 }
 
-const SOURCE: &str = "driver";
+const SOURCE: EventSource = EventSource::Driver;
 
 /// The driver core: one hardware, one clock, the command watchdog and the echo state.
 pub struct DriverCore<H: Hardware, C: Clock> {
@@ -261,7 +261,7 @@ impl<H: Hardware, C: Clock> DriverCore<H, C> {
                     self.events.push(Event {
                         t_ns: now_ns,
                         source: SOURCE,
-                        kind: "hardware_transient",
+                        kind: EventKind::Drive(DriveEvent::HardwareTransient),
                         reason: "first transient hardware error (counted; the drive goes on)",
                         value: 0.0,
                     });

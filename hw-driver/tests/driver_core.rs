@@ -247,6 +247,11 @@ fn the_previous_controllers_death_is_not_taken_for_the_new_ones() {
     let done = tick(&mut c, &mut port, 3).unwrap();
     assert_eq!(done.new_controller, Some(43));
     assert_eq!(c.guard().state(), DriveState::Running);
-    let kinds: Vec<&str> = c.events().events().iter().map(|e| e.kind).collect();
+    let kinds: Vec<&str> = c
+        .events()
+        .events()
+        .iter()
+        .map(|e| e.kind.as_str())
+        .collect();
     assert_eq!(kinds, ["command_stale", "rearmed"]);
 }

@@ -1,17 +1,18 @@
 //! Safety and lifecycle events `{t_ns, source, kind, reason}` in a preallocated log, so that
 //! recording one on the real-time path allocates nothing.
 
+use crate::fault::{EventKind, EventSource};
 use serde::{Deserialize, Serialize};
 
-/// One event as recorded on the real-time path: static strings and numbers only.
+/// One event as recorded on the real-time path: typed kinds, static strings and numbers only.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Event {
     /// CLOCK_MONOTONIC time (ns).
     pub t_ns: u64,
-    /// Who saw it: "controller", "plant", "driver", "launcher".
-    pub source: &'static str,
-    /// What happened, e.g. "command_stale", "sensor_stale".
-    pub kind: &'static str,
+    /// Who saw it.
+    pub source: EventSource,
+    /// What happened.
+    pub kind: EventKind,
     /// Why, for a person.
     pub reason: &'static str,
     /// A number that goes with the reason (a count, a time in ns), or 0.
@@ -37,8 +38,8 @@ impl Event {
         };
         EventRecord {
             t_ns: self.t_ns,
-            source: self.source.to_string(),
-            kind: self.kind.to_string(),
+            source: self.source.as_str().to_string(),
+            kind: self.kind.as_str().to_string(),
             reason,
         }
     }
@@ -94,8 +95,8 @@ mod tests {
         let mut log = EventLog::with_capacity(2);
         let e = Event {
             t_ns: 1,
-            source: "plant",
-            kind: "command_stale",
+            source: EventSource::Driver,
+            kind: crate::fault::DriveEvent::CommandStale.into(),
             reason: "no command",
             value: 3.0,
         };

@@ -1,4 +1,5 @@
-//! The controller's latched faults and the guidance events of the handle, typed: a typo is a
+//! Every kind of event the logs carry, typed: the controller's latched faults, the guidance
+//! events of the handle, what the drive did with the commands, and who saw it. A typo is a
 //! compile error, not a silent change of behaviour. Reports keep their text through the
 //! stable [`Fault::as_str`] / [`GuidanceEvent::as_str`] names (the JSON is unchanged). Here,
 //! beside the event log, so that the controller and the tools read the same names.
@@ -103,6 +104,98 @@ impl GuidanceEvent {
     }
 }
 
+/// What the drive side (the plant emulator or a hardware driver) did with the commands.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum DriveEvent {
+    /// No fresh command within the command timeout, or the controller's process ended: brake.
+    CommandStale,
+    /// A command failed validation (or asked for a mode the drive does not take).
+    InvalidCommand,
+    /// The hardware reported a transient error; the tick went on.
+    HardwareTransient,
+}
+
+impl DriveEvent {
+    /// The stable name event logs carry.
+    pub const fn as_str(self) -> &'static str {
+        match self {
+            Self::CommandStale => "command_stale",
+            Self::InvalidCommand => "invalid_command",
+            Self::HardwareTransient => "hardware_transient",
+        }
+    }
+}
+
+/// The kind of one event.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum EventKind {
+    /// A fault latched on the controller.
+    Fault(Fault),
+    /// The handle or the guidance gate held the arm.
+    Guidance(GuidanceEvent),
+    /// The drive braked or refused a command.
+    Drive(DriveEvent),
+    /// A latched brake was released by an explicit re-arm (controller: requested; drive:
+    /// granted).
+    Rearmed,
+}
+
+impl EventKind {
+    /// The stable name reports carry (`kind` in every JSON event).
+    pub const fn as_str(self) -> &'static str {
+        match self {
+            Self::Fault(f) => f.as_str(),
+            Self::Guidance(g) => g.as_str(),
+            Self::Drive(d) => d.as_str(),
+            Self::Rearmed => "rearmed",
+        }
+    }
+}
+
+impl From<Fault> for EventKind {
+    fn from(f: Fault) -> Self {
+        Self::Fault(f)
+    }
+}
+
+impl From<GuidanceEvent> for EventKind {
+    fn from(g: GuidanceEvent) -> Self {
+        Self::Guidance(g)
+    }
+}
+
+impl From<DriveEvent> for EventKind {
+    fn from(d: DriveEvent) -> Self {
+        Self::Drive(d)
+    }
+}
+
+impl PartialEq<&str> for EventKind {
+    fn eq(&self, other: &&str) -> bool {
+        self.as_str() == *other
+    }
+}
+
+/// Who saw an event.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum EventSource {
+    /// The controller daemon (its cycle, watchdog, law).
+    Controller,
+    /// The drive side: the driver core and command guard of the plant emulator or a
+    /// hardware driver.
+    Driver,
+}
+
+impl EventSource {
+    /// The stable name reports carry (`source` in every JSON event).
+    pub const fn as_str(self) -> &'static str {
+        match self {
+            Self::Controller => "controller",
+            Self::Driver => "driver",
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -131,5 +224,38 @@ mod tests {
                 "plant_braked"
             ]
         );
+    }
+
+    #[test]
+    fn every_event_kind_has_its_own_stable_name() {
+        let mut kinds: Vec<EventKind> = Fault::ALL.into_iter().map(EventKind::from).collect();
+        kinds.extend(
+            [
+                GuidanceEvent::DeadmanReleased,
+                GuidanceEvent::ForceBelowMin,
+                GuidanceEvent::ForceOverMax,
+                GuidanceEvent::DirectionBlocked,
+            ]
+            .map(EventKind::from),
+        );
+        kinds.extend(
+            [
+                DriveEvent::CommandStale,
+                DriveEvent::InvalidCommand,
+                DriveEvent::HardwareTransient,
+            ]
+            .map(EventKind::from),
+        );
+        kinds.push(EventKind::Rearmed);
+        let mut names: Vec<&str> = kinds.iter().map(|k| k.as_str()).collect();
+        names.sort_unstable();
+        names.dedup();
+        assert_eq!(
+            names.len(),
+            kinds.len(),
+            "two kinds share a name: {names:?}"
+        );
+        assert_eq!(EventKind::from(DriveEvent::CommandStale), "command_stale");
+        assert_eq!(EventSource::Driver.as_str(), "driver");
     }
 }

@@ -23,7 +23,7 @@ mod ticker;
 pub use clock::{Clock, MonotonicClock, SimulatedClock};
 pub use error::RtError;
 pub use events::{Event, EventLog, EventRecord};
-pub use fault::{Fault, GuidanceEvent};
+pub use fault::{DriveEvent, EventKind, EventSource, Fault, GuidanceEvent};
 pub use histogram::{LatencyHistogram, Percentiles, MAX_TRACKABLE_NS};
 pub use hlog_read::{read_hlog, HlogData, IntervalSummary};
 pub use host::{kernel_preempt_model, HostFacts};

@@ -131,12 +131,17 @@ impl<'a> LawContext<'a> {
         Self { now_ns, events }
     }
 
-    /// Records an event of the law (`kind` one of the stable names of the typed events).
-    pub fn event(&mut self, kind: &'static str, reason: &'static str, value: f64) {
+    /// Records an event of the law.
+    pub fn event(
+        &mut self,
+        kind: impl Into<armloop_rt::EventKind>,
+        reason: &'static str,
+        value: f64,
+    ) {
         self.events.push(Event {
             t_ns: self.now_ns,
-            source: "controller",
-            kind,
+            source: armloop_rt::EventSource::Controller,
+            kind: kind.into(),
             reason,
             value,
         });

@@ -27,8 +27,8 @@ impl FaultInjection {
             cycle.expect_rearm(REARM_CYCLES as u32 + 10);
             events.push(Event {
                 t_ns: now_ns,
-                source: "controller",
-                kind: "rearmed",
+                source: armloop_rt::EventSource::Controller,
+                kind: armloop_rt::EventKind::Rearmed,
                 reason:
                     "started with --rearm: the first commands release a brake the plant latched",
                 value: 0.0,

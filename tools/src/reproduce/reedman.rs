@@ -181,7 +181,7 @@ pub fn reproduce(out: &Path, hil: bool) -> Result<ReedmanResult, ToolError> {
         force_over_max_events: alarm_r
             .events
             .iter()
-            .filter(|e| e.kind == "force_over_max")
+            .filter(|e| e.kind == armloop_rt::GuidanceEvent::ForceOverMax.as_str())
             .count() as u64,
         threshold_n: alarm.safety.handle.map(|h| h.f_u_alarm).unwrap_or(f64::NAN),
         tracking: alarm_t,

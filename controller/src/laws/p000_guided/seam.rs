@@ -104,7 +104,7 @@ impl ControlLaw for Guided {
         let out = self.law.step(m, dt).map_err(LawError::PathUnreachable)?;
         let force = m.handle_force.norm();
         for (kind, reason) in out.events.list().into_iter().flatten() {
-            ctx.event(kind.as_str(), reason, force);
+            ctx.event(kind, reason, force);
         }
         Ok(Command {
             demand: Demand::MotorTorque(out.motor),
