@@ -30,7 +30,7 @@ pub enum FrameError {
 #[derive(Debug, Error)]
 pub enum IpcError {
     /// The arm name cannot be part of a service name.
-    #[error("IpcError::InvalidArmName: arm name `{name}` is not allowed: use 1-32 characters of a-z, 0-9, '_' or '-'")]
+    #[error("IpcError::InvalidArmName: arm name `{name}` is not allowed: use {rule}", rule = crate::ARM_NAME_RULE)]
     InvalidArmName { name: String },
     /// iceoryx2 refused to create the node.
     #[error("IpcError::NodeCreation: cannot create iceoryx2 node `{node}`: {reason}")]

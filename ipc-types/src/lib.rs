@@ -22,8 +22,8 @@ pub use frames::{
 pub use header::{FrameHeader, PROTOCOL_VERSION};
 pub use peers::{cleanup_dead_nodes, list_nodes, live_peers, PeerNode};
 pub use service::{
-    create_node, open_service, service_name, validate_arm_name, ArmChannels, Frame, ServiceKind,
-    DEFAULT_ARM,
+    arm_name_ok, create_node, open_service, service_name, validate_arm_name, ArmChannels, Frame,
+    ServiceKind, ARM_NAME_RULE, DEFAULT_ARM,
 };
 pub use service::{event_service_name, open_event, EventKind};
 pub use validate::limits;

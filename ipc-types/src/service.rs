@@ -80,14 +80,22 @@ impl Frame for TelemetryFrame {
     const BUFFER: usize = 256;
 }
 
-/// Checks that an arm name can be part of a service name: 1-32 of `a-z 0-9 _ -`.
-pub fn validate_arm_name(arm: &str) -> Result<(), IpcError> {
-    let ok = !arm.is_empty()
+/// What an arm name may be, for messages: the one rule, checked by [`arm_name_ok`].
+pub const ARM_NAME_RULE: &str = "1-32 characters of a-z, 0-9, '_' or '-'";
+
+/// True if an arm name can be part of a service name ([`ARM_NAME_RULE`]): the scenario check
+/// and the service layer use this one rule.
+pub fn arm_name_ok(arm: &str) -> bool {
+    !arm.is_empty()
         && arm.len() <= 32
         && arm
             .bytes()
-            .all(|b| b.is_ascii_lowercase() || b.is_ascii_digit() || b == b'_' || b == b'-');
-    if ok {
+            .all(|b| b.is_ascii_lowercase() || b.is_ascii_digit() || b == b'_' || b == b'-')
+}
+
+/// Checks that an arm name can be part of a service name ([`ARM_NAME_RULE`]).
+pub fn validate_arm_name(arm: &str) -> Result<(), IpcError> {
+    if arm_name_ok(arm) {
         Ok(())
     } else {
         Err(IpcError::InvalidArmName {

@@ -91,14 +91,16 @@ impl Scenario {
         if self.name.trim().is_empty() {
             return Err(invalid(file, "name", "\"\"", "must not be empty"));
         }
-        ipc_name_ok(&self.arm_name).then_some(()).ok_or_else(|| {
-            invalid(
-                file,
-                "arm_name",
-                &self.arm_name,
-                "use 1-32 characters of a-z, 0-9, '_' or '-'",
-            )
-        })?;
+        ipc_types::arm_name_ok(&self.arm_name)
+            .then_some(())
+            .ok_or_else(|| {
+                invalid(
+                    file,
+                    "arm_name",
+                    &self.arm_name,
+                    &format!("use {}", ipc_types::ARM_NAME_RULE),
+                )
+            })?;
         self.arm.validate(file).map_err(|e| ScenarioError::Arm {
             file: file.to_string(),
             reason: e.to_string(),
@@ -140,13 +142,6 @@ impl Scenario {
         }
         Ok(())
     }
-}
-
-fn ipc_name_ok(s: &str) -> bool {
-    !s.is_empty()
-        && s.len() <= 32
-        && s.bytes()
-            .all(|b| b.is_ascii_lowercase() || b.is_ascii_digit() || b == b'_' || b == b'-')
 }
 
 fn resolve_arm(v: toml::Value, file: &str, base: &Path) -> Result<ArmParams, ScenarioError> {
