@@ -1,4 +1,5 @@
-//! `[safety]`: the controller-side watchdog's limits, with defaults chosen for this host.
+//! `[safety]`: the controller-side watchdog's limits and their defaults (why each default is
+//! what it is: beside it).
 
 use crate::checks::invalid;
 use crate::error::ScenarioError;
@@ -39,18 +40,18 @@ fn default_hold_before_brake() -> f64 {
 
 /// `[safety.deadline]`: N misses in a row or more than M in a window latch `deadline_fault`.
 /// A cycle misses when its command is late or releases were skipped before it, so one
-/// hypervisor stall (3-6 ms here) is one or two misses at any rate.
+/// stall of a few ms (a VM's vCPU, an interrupt storm) is one or two misses at 1 kHz.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct DeadlineConfig {
-    /// Misses in a row that latch (default 10: a stall gives 1-2, and at 10 kHz this host
-    /// misses several 50 µs budgets in a row now and then; 10 in a row is a loop that cannot
-    /// keep up).
+    /// Misses in a row that latch (default 10: an isolated stall gives 1-2 at 1 kHz; 10 in a
+    /// row is a loop that cannot keep up). Counted in cycles: check it for 10 kHz scenarios on
+    /// a host that stalls for a millisecond or more.
     #[serde(default = "default_consecutive")]
     pub max_consecutive: u32,
-    /// More misses than this within the window latch (default 100, i.e. 10 %: this host misses
-    /// 0.1-1 % of 1 kHz deadlines under load (MACHINE-NOTES.md), but a fresh VM missed 51 of
-    /// its first 661 cycles in CI while its tracking stayed at 0.73 mm RMS).
+    /// More misses than this within the window latch (default 100, i.e. 10 %: a late cycle
+    /// delays one command by one period, which a well-damped loop rides out; a loop that misses
+    /// more than one cycle in ten is not keeping its contract).
     #[serde(default = "default_in_window")]
     pub max_in_window: u32,
     /// The window, in cycles (default 1000; at most 4096).
@@ -97,8 +98,7 @@ pub struct HandleConfig {
 
 /// How long the sensor stream may pause before `sensor_stale` latches when
 /// `sensor_stale_cycles` is absent: 100 ms, the same as the plant's default command timeout
-/// and for the same reason (this host's hypervisor stalls a vCPU for up to 90 ms on bad
-/// minutes, see `scenarios::MIN_DEFAULT_COMMAND_TIMEOUT_NS`).
+/// and for the same reason (see `scenarios::MIN_DEFAULT_COMMAND_TIMEOUT_NS`).
 pub const DEFAULT_SENSOR_STALE_NS: u64 = 100_000_000;
 
 fn default_invalid_limit() -> u32 {

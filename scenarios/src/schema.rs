@@ -299,11 +299,10 @@ pub struct PlantConfig {
 
 /// The shortest default command timeout (100 ms, the EtherCAT SyncManager watchdog's default).
 /// A controller that dies is seen at once (the driver watches its process through a pidfd), so
-/// the timeout only has to catch one that is alive but silent. This host's hypervisor stops a
-/// vCPU for 3-6 ms every few hundred ms, and on bad minutes for 10-90 ms
-/// (`tools/measure/host-stalls.sh` on 2026-12-13: 34 wake-ups over 10 ms and one of 80.7 ms in
-/// one 60 s cyclictest run, 90.2 ms in another); a 3-period timeout would brake the arm on most
-/// runs with nothing wrong. An explicit `command_timeout_periods` is taken as given.
+/// the timeout only has to catch one that is alive but silent. A general-purpose kernel, and
+/// above all a virtual machine's vCPU, can stall a real-time thread for tens of ms (README
+/// "What to expect" has the measurements); a 3-period timeout would brake the arm there with
+/// nothing wrong. An explicit `command_timeout_periods` is taken as given.
 pub const MIN_DEFAULT_COMMAND_TIMEOUT_NS: u64 = 100_000_000;
 
 impl PlantConfig {

@@ -116,7 +116,7 @@ pub fn default_scenario_with_arm(dir: &Path, arm: &str) -> PathBuf {
     path
 }
 
-/// Edits a copy of the default scenario so that this host's stalls cannot end the run with a
+/// Edits a copy of the default scenario so that the test host's stalls cannot end the run with a
 /// fault of their own, and a fault-injection test sees only the fault it injects: the sensor
 /// stale limit 1000 cycles, the command timeout 1000 periods (unless `keep_command_timeout`,
 /// for a test of that timeout), no tracking limit to speak of (1 m) and a deadline watchdog that
