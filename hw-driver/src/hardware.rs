@@ -210,3 +210,35 @@ pub trait Hardware {
     /// idempotent, must not fail.
     fn safe_stop(&mut self);
 }
+
+/// A boxed backend is a backend (a plant chosen at run time, `Box<dyn …>`, runs through the
+/// driver core like a concrete one; every call forwards, nothing allocates).
+impl<H: Hardware + ?Sized> Hardware for Box<H> {
+    fn capabilities(&self) -> Capabilities {
+        (**self).capabilities()
+    }
+
+    fn configure(&mut self) -> Result<(), HwError> {
+        (**self).configure()
+    }
+
+    fn activate(&mut self) -> Result<(), HwError> {
+        (**self).activate()
+    }
+
+    fn deactivate(&mut self) {
+        (**self).deactivate();
+    }
+
+    fn read(&mut self, now_ns: u64) -> Result<ReadOutcome, HwError> {
+        (**self).read(now_ns)
+    }
+
+    fn write(&mut self, actuation: &Actuation, now_ns: u64) -> Result<(), HwError> {
+        (**self).write(actuation, now_ns)
+    }
+
+    fn safe_stop(&mut self) {
+        (**self).safe_stop();
+    }
+}

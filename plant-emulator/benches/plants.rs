@@ -7,7 +7,7 @@
 use criterion::{criterion_group, criterion_main, Criterion};
 use hw_driver::{Actuation, Hardware};
 use ipc_types::CommandMode;
-use plant_emulator::EmulatedArm;
+use plant_emulator::registry;
 use scenarios::Scenario;
 use std::hint::black_box;
 use std::path::Path;
@@ -38,12 +38,15 @@ fn plant_periods(c: &mut Criterion) {
     let mut group = c.benchmark_group("plant_period");
     let mut seen: Vec<String> = Vec::new();
     for s in all_scenarios() {
-        let model = format!("{:?}", s.plant.model);
+        // A scenario whose plant cannot be built (validation would say why) is left out.
+        let Ok(mut hw) = registry::build(&s) else {
+            continue;
+        };
+        let model = format!("{:?}", hw.model());
         if seen.contains(&model) {
             continue;
         }
         seen.push(model.clone());
-        let mut hw = EmulatedArm::from_scenario(&s);
         let period_ns = s.timing.period_ns();
         let mut now = 1_000_000_000u64;
         let _ = hw.read(now);

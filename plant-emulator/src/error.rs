@@ -1,5 +1,6 @@
 //! Typed errors of the plant emulator.
 
+use scenarios::PlantModel;
 use thiserror::Error;
 
 /// Why the emulator or its replay could not run.
@@ -11,6 +12,9 @@ pub enum PlantError {
     /// The arm file is invalid.
     #[error(transparent)]
     Arm(#[from] arm_model::ParamError),
+    /// The scenario's plant could not be built.
+    #[error(transparent)]
+    Build(#[from] PlantBuildError),
     /// The driver loop failed.
     #[error(transparent)]
     Driver(#[from] hw_driver::DriverError),
@@ -23,4 +27,30 @@ pub enum PlantError {
     /// An output could not be written.
     #[error("{file}: cannot write: {reason}")]
     Output { file: String, reason: String },
+}
+
+/// Why the registry could not build the plant a scenario names. Scenario validation reports
+/// each of these first, with the file and the field; the registry still refuses instead of
+/// building half a plant.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Error)]
+pub enum PlantBuildError {
+    /// The model has no line in the registry.
+    #[error(
+        "PlantBuildError::Unregistered: plant model {0:?} has no constructor in the plant registry"
+    )]
+    Unregistered(PlantModel),
+    /// A section the model is built from is missing.
+    #[error("PlantBuildError::MissingSection: plant model {model:?} needs [{section}], which the scenario lacks")]
+    MissingSection {
+        /// The scenario's model.
+        model: PlantModel,
+        /// The missing table, e.g. `plant.motors`.
+        section: &'static str,
+    },
+    /// A worm-driven rig shows its operator a `guided_circle` path; the scenario has none.
+    #[error("PlantBuildError::MissingPath: plant model {0:?} needs a guided_circle [trajectory] to show its operator")]
+    MissingPath(PlantModel),
+    /// A worm-driven rig was asked of a scenario whose plant is not one.
+    #[error("PlantBuildError::NotWormDriven: plant model {0:?} is not a worm-driven rig (dual_worm_arm or single_worm_arm)")]
+    NotWormDriven(PlantModel),
 }

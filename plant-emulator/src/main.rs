@@ -5,7 +5,7 @@ use armloop_rt::alloc_guard::CountingAllocator;
 use clap::{Parser, Subcommand};
 use hw_driver::{run_driver_with, DriverConfig, DriverOptions, INVALID_COMMAND_LIMIT};
 use plant_emulator::report::{PlantReport, PlantTruth};
-use plant_emulator::{replay, EmulatedArm, PlantError};
+use plant_emulator::{replay, PlantError};
 use scenarios::Scenario;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -71,7 +71,7 @@ fn run(
         None => Scenario::builtin(scenarios::DEFAULT_SCENARIO)?,
     };
     let stop = armloop_rt::install_termination_flag()?;
-    let mut hw = EmulatedArm::from_scenario(&scenario);
+    let mut hw = plant_emulator::registry::build(&scenario)?;
     let period_ns = scenario.timing.period_ns();
     let cfg = DriverConfig {
         arm_name: scenario.arm_name.clone(),
@@ -93,13 +93,6 @@ fn run(
         &stop,
         &opts,
     )?;
-    let mut state = hw.plant().state();
-    if let Some(d) = hw.dual_worm() {
-        // 000's rig: the links' true state, not the unused rigid-arm model's.
-        let t = d.arm().truth();
-        state.q = t.q;
-        state.dq = t.dq;
-    }
     let full = PlantReport {
         source: "plant".to_string(),
         pid: std::process::id(),
@@ -107,14 +100,7 @@ fn run(
         arm_name: scenario.arm_name.clone(),
         period_us: scenario.timing.period_us,
         driver: report,
-        plant: PlantTruth {
-            model: format!("{:?}", scenario.plant.model),
-            periods_integrated: hw.periods,
-            final_q: [state.q[0], state.q[1]],
-            final_dq: [state.dq[0], state.dq[1]],
-            moved_while_braked_rad: hw.plant().moved_while_braked_rad(),
-            motion: hw.dual_worm().map(|d| d.truth()),
-        },
+        plant: PlantTruth::of(hw.as_ref()),
     };
     if let Some(dir) = out {
         let path = dir.join("plant-report.json");

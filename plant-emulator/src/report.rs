@@ -1,5 +1,6 @@
 //! `plant-report.json`: the driver side of a run plus the plant's own truth.
 
+use crate::plant::EmulatedPlant;
 use hw_driver::DriverReport;
 use serde::{Deserialize, Serialize};
 
@@ -15,6 +16,21 @@ pub struct PlantTruth {
     /// 000's worm-driven rig: the truth counters of motion against / without the user.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub motion: Option<crate::dual_worm::MotionTruth>,
+}
+
+impl PlantTruth {
+    /// What `plant` knows of itself now (read after the driver loop, never within it).
+    pub fn of(plant: &dyn EmulatedPlant) -> Self {
+        let state = plant.true_state();
+        Self {
+            model: format!("{:?}", plant.model()),
+            periods_integrated: plant.periods_integrated(),
+            final_q: [state.q[0], state.q[1]],
+            final_dq: [state.dq[0], state.dq[1]],
+            moved_while_braked_rad: plant.moved_while_braked_rad(),
+            motion: plant.motion_truth(),
+        }
+    }
 }
 
 /// The whole plant report.

@@ -1,27 +1,34 @@
 //! The emulator keeps the `Hardware` contract: the conformance suite of hw-driver against the
-//! rigid arm, the Micro-Box rig and the dual- and single-worm rigs of paper 000, as the
-//! scenarios build them.
+//! rigid arm, the Micro-Box rig and the dual- and single-worm rigs of paper 000, each built
+//! through the plant registry as the scenarios name them.
 
 use armloop_rt::alloc_guard::CountingAllocator;
 use hw_driver::conformance::{self, SuiteConfig};
 use hw_driver::{sensors, Hardware};
-use plant_emulator::EmulatedArm;
+use plant_emulator::{registry, EmulatedPlant};
 use scenarios::Scenario;
 
 // The no-alloc clause is checked with the counting allocator, as in the plant binary.
 #[global_allocator]
 static ALLOCATOR: CountingAllocator = CountingAllocator;
 
-fn passes(name: &str) -> EmulatedArm {
+fn passes(name: &str) -> Box<dyn EmulatedPlant> {
     let s = Scenario::builtin(name).unwrap_or_else(|e| panic!("{name}: {e}"));
     let cfg = SuiteConfig {
         period_ns: s.timing.period_ns(),
         reads: 20,
         ..SuiteConfig::default()
     };
-    let report = conformance::run(|| EmulatedArm::from_scenario(&s), &cfg);
+    let build = || registry::build(&s).unwrap_or_else(|e| panic!("{name}: {e}"));
+    let report = conformance::run(build, &cfg);
     assert!(report.passed(), "{name}:\n{report}");
-    EmulatedArm::from_scenario(&s)
+    let hw = build();
+    assert_eq!(
+        hw.model(),
+        s.plant.model,
+        "{name}: the registry built another model"
+    );
+    hw
 }
 
 #[test]

@@ -13,7 +13,6 @@ use controller::trajectory::Trajectory;
 use controller::ControllerCycle;
 use hw_driver::{Actuation, Hardware};
 use ipc_types::{CommandMode, SensorFrame};
-use plant_emulator::EmulatedArm;
 use scenarios::Scenario;
 
 /// What the bare loop measured.
@@ -126,7 +125,8 @@ pub fn time_law_steps(
     if let Ok(mut cycle) = ControllerCycle::from_scenario(&s) {
         // Closed loop on the scenario's emulated plant (stepped outside the timed part), so the
         // cycle runs the law as in a real run instead of braking on a frozen plant.
-        let mut plant = EmulatedArm::from_scenario(&s);
+        let mut plant = plant_emulator::registry::build(&s)
+            .map_err(|e| ToolError::RunFailed(format!("plant: {e}")))?;
         let mut events = EventLog::with_capacity(4096);
         let period_ns = s.timing.period_ns();
         let base_ns = 1_000_000_000u64;

@@ -1,6 +1,6 @@
 //! `armloop simulate`: a scenario offline in one process, controller and plant in lockstep on
 //! a simulated clock, faster than real time. It runs the very code of the daemons: the same
-//! `ControllerCycle`, the same `EmulatedArm` behind the daemon's own driver tick
+//! `ControllerCycle`, the same plant (from `plant_emulator::registry`) behind the daemon's own driver tick
 //! (`hw_driver::DriverCore`), rows written by the controller's telemetry writer, on the
 //! daemons' nominal schedule ([`Lockstep`]). It writes the same `telemetry.csv` and
 //! `summary.json` (mode "offline") as `armloop run`, and repeats bit for bit.
@@ -16,7 +16,6 @@ use controller::timing::ControllerTiming;
 use controller::tracking::TrackingStats;
 use controller::{ControllerCycle, ControllerReport};
 use ipc_types::TelemetryFrame;
-use plant_emulator::EmulatedArm;
 use scenarios::Scenario;
 use std::collections::BTreeMap;
 use std::io::{BufWriter, Write};
@@ -129,12 +128,9 @@ pub fn run_lockstep(
     let timing = ControllerTiming::new(scenario.timing.deadline_budget_ns())
         .map_err(|e| ToolError::from(controller::ControllerError::from(e)))?;
 
-    let mut lockstep = Lockstep::new(
-        EmulatedArm::from_scenario(scenario),
-        scenario,
-        &mut cycle,
-        &mut events,
-    )?;
+    let plant = plant_emulator::registry::build(scenario)
+        .map_err(|e| ToolError::RunFailed(format!("plant: {e}")))?;
+    let mut lockstep = Lockstep::new(plant, scenario, &mut cycle, &mut events)?;
     let mut rows = 0u64;
     let mut end_reason = "completed";
     for k in 0..total_cycles {

@@ -7,13 +7,15 @@ use super::arm::{DriveKind, DualWormArm};
 use super::operator::{HandleState, PathView, VirtualOperator};
 use super::sensors::DualWormSensors;
 use super::truth::{MotionTruth, TruthRecorder};
-use arm_model::{ArmParams, Vec2};
+use crate::error::PlantBuildError;
+use crate::plant::EmulatedPlant;
+use arm_model::{ArmParams, ArmState, Vec2};
 use hw_driver::{
     sensors, Actuation, Capabilities, Hardware, HwError, ModeSet, ReadOutcome, Sample,
     SensorReading,
 };
 use ipc_types::CommandMode;
-use scenarios::{DualWormPlantConfig, GuidedCircleConfig, OperatorConfig};
+use scenarios::{DualWormPlantConfig, GuidedCircleConfig, OperatorConfig, PlantModel};
 
 /// Everything the rig is built from.
 #[derive(Debug, Clone)]
@@ -42,6 +44,7 @@ pub struct RigSpec<'a> {
 #[derive(Debug, Clone)]
 pub struct DualWormEmulator {
     arm: DualWormArm,
+    kind: DriveKind,
     operator: VirtualOperator,
     sensors: DualWormSensors,
     truth: TruthRecorder,
@@ -64,6 +67,7 @@ impl DualWormEmulator {
         truth.record(&arm, handle);
         Self {
             arm,
+            kind: spec.kind,
             operator,
             sensors: DualWormSensors::new(&spec.plant.sensors, spec.encoder_counts_per_rev),
             truth,
@@ -195,28 +199,54 @@ impl Hardware for DualWormEmulator {
 }
 
 impl DualWormEmulator {
-    /// The rig a scenario describes (`model = "dual_worm_arm"` or `"single_worm_arm"` with
-    /// `[plant.dual_worm]`, `[plant.operator]` and a `guided_circle` trajectory); `None` if
-    /// any of them is missing (validation reports that first).
-    pub fn from_scenario(s: &scenarios::Scenario) -> Option<Self> {
-        let kind = match s.plant.model {
-            scenarios::PlantModel::DualWormArm => DriveKind::DualWorm,
-            scenarios::PlantModel::SingleWormArm => DriveKind::SingleWorm,
-            _ => return None,
-        };
+    /// The rig scenario `s` describes, with drive `kind` (the registry picks it from
+    /// `[plant] model`): `[plant.dual_worm]`, `[plant.operator]` and a `guided_circle`
+    /// trajectory are required (validation reports a missing one first, with the file).
+    pub fn from_scenario(
+        s: &scenarios::Scenario,
+        kind: DriveKind,
+    ) -> Result<Self, PlantBuildError> {
+        let model = s.plant.model;
+        let missing = |section| PlantBuildError::MissingSection { model, section };
         let Some(scenarios::TrajectoryConfig::GuidedCircle(path)) = &s.trajectory else {
-            return None;
+            return Err(PlantBuildError::MissingPath(model));
         };
-        Some(Self::new(&RigSpec {
+        Ok(Self::new(&RigSpec {
             arm: &s.arm,
-            plant: s.plant.dual_worm.as_ref()?,
+            plant: s
+                .plant
+                .dual_worm
+                .as_ref()
+                .ok_or(missing("plant.dual_worm"))?,
             kind,
-            operator: s.plant.operator.as_ref()?,
+            operator: s.plant.operator.as_ref().ok_or(missing("plant.operator"))?,
             path,
             initial_q: s.plant.initial_q,
             encoder_counts_per_rev: s.plant.encoder_counts_per_rev,
             period_ns: s.timing.period_ns(),
             f_u_min: s.safety.handle.map(|h| h.f_u_min).unwrap_or(0.0),
         }))
+    }
+}
+
+impl EmulatedPlant for DualWormEmulator {
+    fn model(&self) -> PlantModel {
+        match self.kind {
+            DriveKind::DualWorm => PlantModel::DualWormArm,
+            DriveKind::SingleWorm => PlantModel::SingleWormArm,
+        }
+    }
+
+    fn periods_integrated(&self) -> u64 {
+        self.periods
+    }
+
+    fn true_state(&self) -> ArmState {
+        let t = self.arm.truth();
+        ArmState { q: t.q, dq: t.dq }
+    }
+
+    fn motion_truth(&self) -> Option<MotionTruth> {
+        Some(self.truth())
     }
 }

@@ -8,7 +8,7 @@ use crate::simulate::{Lockstep, LockstepCycle};
 use arm_model::{Arm, Vec2};
 use armloop_rt::{EventLog, EventRecord};
 use controller::ControllerCycle;
-use plant_emulator::dual_worm::{DualWormEmulator, MotionTruth};
+use plant_emulator::dual_worm::MotionTruth;
 use scenarios::Scenario;
 
 /// One controller cycle with the truth beside it.
@@ -62,8 +62,7 @@ pub fn run(scenario: &Scenario) -> Result<RunResult, ToolError> {
     let file = format!("scenario {}", scenario.name);
     scenario.validate(&file)?;
     let mut cycle: ControllerCycle = controller::runtime::check_scenario(scenario, &file)?;
-    let hw = DualWormEmulator::from_scenario(scenario)
-        .ok_or_else(|| run_err("the scenario's plant is not a worm-driven rig"))?;
+    let hw = plant_emulator::registry::worm_rig(scenario).map_err(run_err)?;
     let period_ns = scenario.timing.period_ns();
     let duration_s = controller::runtime::run_duration_s(scenario, &cycle);
     let total = (duration_s * 1e9 / period_ns as f64).round() as u64;

@@ -1,17 +1,22 @@
-//! The emulated arm as a [`Hardware`]: physics advanced to each sample time, encoders
-//! quantized (after seeded noise, if the scenario asks for it), torques or motor currents
-//! applied with zero-order hold, brake on `safe_stop`. Its capabilities follow the scenario's
-//! plant: joint torques for the rigid arm, motor currents for the Micro-Box rig (with current
-//! sensors), a velocity sensor if the scenario has one; the worm-driven rig answers for itself.
+//! The rigid-arm plants behind hw-driver's [`Hardware`] trait: one piece of code,
+//! [`RigidPlant`], samples the rigid arm for both — physics advanced by whole periods to each
+//! sample time, encoders quantized after the scenario's seeded noise, the command held
+//! (zero-order hold), the brake on `safe_stop` — and a [`Drive`] says how commands reach the
+//! joints: [`JointTorques`] (the rigid arm) or [`MotorCurrents`] (the Micro-Box rig,
+//! `drives.rs`).
+
+mod drives;
+
+pub use drives::{microbox_rig, rigid_arm, JointTorques, MotorCurrents};
 
 use crate::dc_motor::DcMotor;
-use crate::dual_worm::DualWormEmulator;
 use crate::encoder::Encoder;
 use crate::friction::JointFriction;
 use crate::loads::Loads;
 use crate::noise::NoiseSource;
+use crate::plant::EmulatedPlant;
 use crate::rigid_arm::RigidArm;
-use arm_model::Vec2;
+use arm_model::{ArmState, Vec2};
 use hw_driver::{
     sensors, Actuation, Capabilities, Hardware, HwError, ModeSet, ReadOutcome, Sample,
     SensorReading,
@@ -19,31 +24,42 @@ use hw_driver::{
 use ipc_types::CommandMode;
 use scenarios::{NoiseConfig, PlantModel, Scenario};
 
-/// The emulated plant of a scenario.
+/// How commands reach the rigid arm's joints: all that tells the rigid-arm plants apart.
+pub trait Drive {
+    /// The model this drive makes of the rigid arm.
+    const MODEL: PlantModel;
+    /// The one command mode it takes.
+    const MODE: CommandMode;
+    /// Why `write` refuses any other mode.
+    const REFUSAL: &'static str;
+    /// Applies an actuation in [`Drive::MODE`] from now on (and releases the brake).
+    fn apply(arm: &mut RigidArm, actuation: &Actuation);
+}
+
+/// The rigid arm of a scenario, driven by `D`.
 #[derive(Debug, Clone)]
-pub struct EmulatedArm {
+pub struct RigidPlant<D> {
     plant: RigidArm,
-    model: PlantModel,
     encoder: Encoder,
     velocity_sensor: bool,
     noise: Option<(NoiseConfig, NoiseSource)>,
     period_ns: u64,
     last_sample_ns: Option<u64>,
-    /// Periods integrated so far.
-    pub periods: u64,
-    /// 000's dual-worm (or single-worm) rig, which then serves every Hardware call.
-    worm: Option<Box<DualWormEmulator>>,
+    periods: u64,
+    drive: std::marker::PhantomData<D>,
 }
 
-impl EmulatedArm {
-    /// The plant the scenario describes, at its initial state.
-    pub fn from_scenario(s: &Scenario) -> Self {
+/// The rigid arm, joint torques applied directly (SEEDS-SPEC §0.2).
+pub type RigidArmPlant = RigidPlant<JointTorques>;
+
+/// The Micro-Box rig of 002: the rigid arm driven by a DC gearmotor per joint, taking motor
+/// currents, with current sensors.
+pub type MicroboxRig = RigidPlant<MotorCurrents>;
+
+impl<D: Drive> RigidPlant<D> {
+    /// The scenario's rigid arm at its initial state, with `motors` (if any) driving it.
+    fn new(s: &Scenario, motors: Option<[DcMotor; 2]>) -> Self {
         let p = &s.plant;
-        let motors = match s.plant.model {
-            PlantModel::RigidArm => None,
-            PlantModel::MicroboxRig => p.motors.as_ref().map(|m| [DcMotor::from_config(m); 2]),
-            PlantModel::DualWormArm | PlantModel::SingleWormArm => None,
-        };
         let loads = Loads::new(
             p.friction.as_ref().map(JointFriction::from_config),
             p.disturbance
@@ -54,7 +70,6 @@ impl EmulatedArm {
         let plant = RigidArm::new(&s.arm, p.initial_q, p.initial_dq, p.substeps).with_loads(loads);
         Self {
             plant,
-            model: p.model,
             encoder: Encoder::new(p.encoder_counts_per_rev),
             velocity_sensor: p.velocity_sensor,
             noise: p
@@ -64,23 +79,19 @@ impl EmulatedArm {
             period_ns: s.timing.period_ns(),
             last_sample_ns: None,
             periods: 0,
-            worm: DualWormEmulator::from_scenario(s).map(Box::new),
+            drive: std::marker::PhantomData,
         }
     }
 
-    /// 000's rig, when the scenario's plant is worm-driven (true state and truth counters).
-    pub fn dual_worm(&self) -> Option<&DualWormEmulator> {
-        self.worm.as_deref()
-    }
-
-    /// The plant (true state, for reports and offline runs).
+    /// The physics (true state, for reports and offline runs).
     pub fn plant(&self) -> &RigidArm {
         &self.plant
     }
 
     /// Advances the physics by whole periods up to `now_ns` (a skipped tick integrates two)
     /// and returns the time reached, or `None` if not one whole period passed since the last
-    /// sample (no new sample).
+    /// sample (no new sample). The drive's current ripple is drawn first in every period,
+    /// the sensor noise after the last one (`sample_noisy`): offline runs repeat bit for bit.
     fn advance_to(&mut self, now_ns: u64) -> Option<u64> {
         let Some(last) = self.last_sample_ns else {
             self.last_sample_ns = Some(now_ns);
@@ -104,12 +115,6 @@ impl EmulatedArm {
         (periods > 0).then_some(reached)
     }
 
-    /// Samples the sensors of the current state without advancing time or drawing noise.
-    pub fn sample(&self) -> SensorReading {
-        let s = self.plant.state();
-        self.reading(s.q, s.dq)
-    }
-
     fn reading(&self, q: Vec2, dq: Vec2) -> SensorReading {
         let tau = self.plant.applied_tau();
         let i = self.plant.loads().currents();
@@ -124,7 +129,7 @@ impl EmulatedArm {
         }
     }
 
-    /// Samples the sensors with the scenario's seeded noise (one draw per sample).
+    /// Samples the sensors with the scenario's seeded noise (one draw per sensor and sample).
     fn sample_noisy(&mut self) -> SensorReading {
         let s = self.plant.state();
         let (mut q, mut dq) = (s.q, s.dq);
@@ -142,17 +147,8 @@ impl EmulatedArm {
     }
 }
 
-impl Hardware for EmulatedArm {
+impl<D: Drive> Hardware for RigidPlant<D> {
     fn capabilities(&self) -> Capabilities {
-        if let Some(w) = self.worm.as_deref() {
-            return w.capabilities();
-        }
-        let modes = match self.model {
-            PlantModel::RigidArm => ModeSet::only(CommandMode::JointTorque),
-            PlantModel::MicroboxRig => ModeSet::only(CommandMode::MotorCurrent),
-            // A worm-driven model without its rig sections takes nothing (validation says why).
-            PlantModel::DualWormArm | PlantModel::SingleWormArm => ModeSet::NONE,
-        };
         let mut present = 0;
         if self.velocity_sensor {
             present |= sensors::JOINT_VELOCITY;
@@ -161,7 +157,7 @@ impl Hardware for EmulatedArm {
             present |= sensors::MOTOR_CURRENT;
         }
         Capabilities {
-            modes,
+            modes: ModeSet::only(D::MODE),
             sensors: present,
             // One period of physics is integrated inside `read`; it must end well within the
             // period so that the tick can still publish, take commands and apply them.
@@ -170,9 +166,6 @@ impl Hardware for EmulatedArm {
     }
 
     fn read(&mut self, now_ns: u64) -> Result<ReadOutcome, HwError> {
-        if let Some(w) = self.worm.as_mut() {
-            return w.read(now_ns);
-        }
         Ok(match self.advance_to(now_ns) {
             Some(t_ns) => ReadOutcome::Sample(Sample {
                 t_ns,
@@ -182,37 +175,33 @@ impl Hardware for EmulatedArm {
         })
     }
 
-    fn write(&mut self, actuation: &Actuation, now_ns: u64) -> Result<(), HwError> {
-        if let Some(w) = self.worm.as_mut() {
-            return w.write(actuation, now_ns);
+    fn write(&mut self, actuation: &Actuation, _now_ns: u64) -> Result<(), HwError> {
+        if actuation.mode != D::MODE {
+            return Err(HwError::UnsupportedMode(D::REFUSAL));
         }
-        match (self.model, actuation.mode) {
-            (PlantModel::RigidArm, CommandMode::JointTorque) => {
-                self.plant
-                    .set_torque(Vec2::new(actuation.tau[0], actuation.tau[1]));
-                Ok(())
-            }
-            (PlantModel::MicroboxRig, CommandMode::MotorCurrent) => {
-                self.plant
-                    .set_motor_currents(Vec2::new(actuation.motor[0], actuation.motor[1]));
-                Ok(())
-            }
-            (PlantModel::RigidArm, _) => Err(HwError::UnsupportedMode(
-                "the rigid-arm plant takes joint torques (mode JointTorque) only",
-            )),
-            (PlantModel::MicroboxRig, _) => Err(HwError::UnsupportedMode(
-                "the Micro-Box rig takes motor currents (mode MotorCurrent) only",
-            )),
-            (PlantModel::DualWormArm | PlantModel::SingleWormArm, _) => Err(HwError::UnsupportedMode(
-                "the worm-driven rig needs [plant.dual_worm], [plant.operator] and a guided_circle trajectory",
-            )),
-        }
+        D::apply(&mut self.plant, actuation);
+        Ok(())
     }
 
     fn safe_stop(&mut self) {
-        if let Some(w) = self.worm.as_mut() {
-            w.safe_stop();
-        }
         self.plant.brake();
+    }
+}
+
+impl<D: Drive> EmulatedPlant for RigidPlant<D> {
+    fn model(&self) -> PlantModel {
+        D::MODEL
+    }
+
+    fn periods_integrated(&self) -> u64 {
+        self.periods
+    }
+
+    fn true_state(&self) -> ArmState {
+        self.plant.state()
+    }
+
+    fn moved_while_braked_rad(&self) -> f64 {
+        self.plant.moved_while_braked_rad()
     }
 }

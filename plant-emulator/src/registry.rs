@@ -1,0 +1,120 @@
+//! The plant registry: the one place that names the plant models. `[plant] model` →
+//! constructor ([`PLANTS`], one line per model); [`build`] makes the scenario's plant as a
+//! boxed [`EmulatedPlant`] for the plant binary, `armloop simulate`, the benchmarks and the
+//! conformance suite. A plant's code lives in its own module (`rigid_plant`, `dual_worm`).
+
+use crate::dual_worm::{DriveKind, DualWormEmulator};
+use crate::error::PlantBuildError;
+use crate::plant::EmulatedPlant;
+use crate::rigid_plant;
+use scenarios::{PlantModel, Scenario};
+
+/// Builds a plant from the scenario (its `[plant]` tables, arm, timing and trajectory), at its
+/// initial state, braked.
+pub type Constructor = fn(&Scenario) -> Result<Box<dyn EmulatedPlant>, PlantBuildError>;
+
+/// Every plant a scenario can name: (`[plant] model`, constructor).
+pub const PLANTS: &[(PlantModel, Constructor)] = &[
+    (PlantModel::RigidArm, rigid_plant::rigid_arm),
+    (PlantModel::MicroboxRig, rigid_plant::microbox_rig),
+    (PlantModel::DualWormArm, worm_rig_boxed),
+    (PlantModel::SingleWormArm, worm_rig_boxed),
+];
+
+/// The plant scenario `s` names, at its initial state. The scenario's plant sections were
+/// validated when it was loaded; a missing one is still an error here, never a panic.
+pub fn build(s: &Scenario) -> Result<Box<dyn EmulatedPlant>, PlantBuildError> {
+    let (_, make) = PLANTS
+        .iter()
+        .find(|(m, _)| *m == s.plant.model)
+        .ok_or(PlantBuildError::Unregistered(s.plant.model))?;
+    make(s)
+}
+
+/// 000's rig as its own type, for the paper runs that read its truth beyond
+/// [`EmulatedPlant`] (handle, per-joint drive motion): the drive the scenario's model names.
+pub fn worm_rig(s: &Scenario) -> Result<DualWormEmulator, PlantBuildError> {
+    let kind = match s.plant.model {
+        PlantModel::DualWormArm => DriveKind::DualWorm,
+        PlantModel::SingleWormArm => DriveKind::SingleWorm,
+        other => return Err(PlantBuildError::NotWormDriven(other)),
+    };
+    DualWormEmulator::from_scenario(s, kind)
+}
+
+fn worm_rig_boxed(s: &Scenario) -> Result<Box<dyn EmulatedPlant>, PlantBuildError> {
+    Ok(Box::new(worm_rig(s)?))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn builtin(name: &str) -> Scenario {
+        Scenario::builtin(name).unwrap_or_else(|e| panic!("{name}: {e}"))
+    }
+
+    #[test]
+    fn every_model_has_exactly_one_line() {
+        for m in [
+            PlantModel::RigidArm,
+            PlantModel::MicroboxRig,
+            PlantModel::DualWormArm,
+            PlantModel::SingleWormArm,
+        ] {
+            assert_eq!(PLANTS.iter().filter(|(n, _)| *n == m).count(), 1, "{m:?}");
+        }
+    }
+
+    #[test]
+    fn the_plant_built_is_the_model_named() {
+        for name in [
+            scenarios::DEFAULT_SCENARIO,
+            "microbox-method1",
+            "reedman-pointer",
+            "reedman-single-worm",
+        ] {
+            let s = builtin(name);
+            let plant = build(&s).unwrap_or_else(|e| panic!("{name}: {e}"));
+            assert_eq!(plant.model(), s.plant.model, "{name}");
+            assert_eq!(plant.periods_integrated(), 0, "{name}");
+        }
+    }
+
+    #[test]
+    fn a_missing_plant_section_is_a_typed_error_not_a_panic() {
+        let mut s = builtin("microbox-method1");
+        s.plant.motors = None;
+        assert_eq!(
+            build(&s).err(),
+            Some(PlantBuildError::MissingSection {
+                model: PlantModel::MicroboxRig,
+                section: "plant.motors"
+            })
+        );
+        let mut s = builtin("reedman-pointer");
+        s.plant.operator = None;
+        assert_eq!(
+            build(&s).err(),
+            Some(PlantBuildError::MissingSection {
+                model: PlantModel::DualWormArm,
+                section: "plant.operator"
+            })
+        );
+        let mut s = builtin("reedman-single-worm");
+        s.trajectory = None;
+        assert_eq!(
+            build(&s).err(),
+            Some(PlantBuildError::MissingPath(PlantModel::SingleWormArm))
+        );
+    }
+
+    #[test]
+    fn only_a_worm_driven_scenario_gives_a_worm_rig() {
+        let s = builtin(scenarios::DEFAULT_SCENARIO);
+        assert_eq!(
+            worm_rig(&s).err(),
+            Some(PlantBuildError::NotWormDriven(PlantModel::RigidArm))
+        );
+    }
+}
