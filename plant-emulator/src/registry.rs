@@ -81,30 +81,30 @@ mod tests {
         }
     }
 
+    /// The error building scenario `name` gives once `spoil` removed a section from it.
+    fn refusal(name: &str, spoil: impl FnOnce(&mut Scenario)) -> Option<PlantBuildError> {
+        let mut s = builtin(name);
+        spoil(&mut s);
+        build(&s).err()
+    }
+
     #[test]
     fn a_missing_plant_section_is_a_typed_error_not_a_panic() {
-        let mut s = builtin("microbox-method1");
-        s.plant.motors = None;
+        let missing = |model, section| Some(PlantBuildError::MissingSection { model, section });
         assert_eq!(
-            build(&s).err(),
-            Some(PlantBuildError::MissingSection {
-                model: PlantModel::MicroboxRig,
-                section: "plant.motors"
-            })
+            refusal("microbox-method1", |s| s.plant.motors = None),
+            missing(PlantModel::MicroboxRig, "plant.motors")
         );
-        let mut s = builtin("reedman-pointer");
-        s.plant.operator = None;
         assert_eq!(
-            build(&s).err(),
-            Some(PlantBuildError::MissingSection {
-                model: PlantModel::DualWormArm,
-                section: "plant.operator"
-            })
+            refusal("reedman-pointer", |s| s.plant.operator = None),
+            missing(PlantModel::DualWormArm, "plant.operator")
         );
-        let mut s = builtin("reedman-single-worm");
-        s.trajectory = None;
         assert_eq!(
-            build(&s).err(),
+            refusal("reedman-pointer", |s| s.plant.dual_worm = None),
+            missing(PlantModel::DualWormArm, "plant.dual_worm")
+        );
+        assert_eq!(
+            refusal("reedman-single-worm", |s| s.trajectory = None),
             Some(PlantBuildError::MissingPath(PlantModel::SingleWormArm))
         );
     }

@@ -1,7 +1,8 @@
 //! The dual-worm rig behind hw-driver's [`Hardware`] trait: physics advanced by whole periods
 //! to each sample time, the virtual operator acting on the handle, motor torques (alpha1,
 //! beta1, alpha2, beta2) applied with zero-order hold, the published pointer shown to the
-//! operator, the truth counters, and `safe_stop` cutting the motors (the worms self-lock).
+//! operator, the truth counters, and `safe_stop` cutting the motors (the worms self-lock); its
+//! constructor from a scenario, and its truth as an [`EmulatedPlant`].
 
 use super::arm::{DriveKind, DualWormArm};
 use super::operator::{HandleState, PathView, VirtualOperator};
