@@ -3,7 +3,7 @@
 //! (K_tn = 0.01595 N m/A [PAPER]; gear ratio, rotor inertia, resistance, supply and current
 //! limit are the scenario's ASSUMPTIONS). The joint torque is N K_t i (002 eq. (4.11)).
 
-use scenarios::{DriveKind, MotorConfig};
+use crate::rigid_plant::{DriveKind, MotorConfig};
 
 /// One DC geared motor and its drive.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -32,8 +32,12 @@ pub enum PlantError {
 /// Why the registry could not build the plant a scenario names. Scenario validation reports
 /// each of these first, with the file and the field; the registry still refuses instead of
 /// building half a plant.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Error)]
+#[derive(Debug, Clone, PartialEq, Eq, Error)]
 pub enum PlantBuildError {
+    /// The model's own `[plant]` keys do not deserialize into its config type (the message
+    /// names the key).
+    #[error("PlantBuildError::Settings: {0}")]
+    Settings(String),
     /// The model has no line in the registry.
     #[error(
         "PlantBuildError::Unregistered: plant model {0:?} has no constructor in the plant registry"

@@ -1,8 +1,8 @@
 //! Joint friction of the emulated plants: viscous plus Coulomb, the Coulomb sign smoothed as
 //! tanh(q' / eps) so the fixed-step integrator sees a continuous right-hand side.
 
+use crate::rigid_plant::FrictionConfig;
 use arm_model::Vec2;
-use scenarios::FrictionConfig;
 
 /// tau_f = V q' + F_c tanh(q' / eps), per joint (N m).
 #[derive(Debug, Clone, Copy, PartialEq)]

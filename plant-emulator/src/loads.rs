@@ -157,8 +157,8 @@ impl Loads {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::rigid_plant::FrictionConfig;
     use arm_model::ArmParams;
-    use scenarios::FrictionConfig;
 
     fn suresh() -> Arm {
         Arm::new(

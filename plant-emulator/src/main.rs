@@ -66,10 +66,15 @@ fn run(
     max_ticks: Option<u64>,
     inject_nan_sensor_after: Option<u64>,
 ) -> Result<(), PlantError> {
-    let scenario = match scenario {
-        Some(p) => Scenario::load(&p)?,
-        None => Scenario::builtin(scenarios::DEFAULT_SCENARIO)?,
+    let (scenario, file) = match scenario {
+        Some(p) => (Scenario::load(&p)?, p.display().to_string()),
+        None => (
+            Scenario::builtin(scenarios::DEFAULT_SCENARIO)?,
+            format!("builtin:{}", scenarios::DEFAULT_SCENARIO),
+        ),
     };
+    // A bad plant table starts nothing: checked before the loop thread exists.
+    plant_emulator::registry::validate(&scenario, &file)?;
     let stop = armloop_rt::install_termination_flag()?;
     let mut hw = plant_emulator::registry::build(&scenario)?;
     let period_ns = scenario.timing.period_ns();

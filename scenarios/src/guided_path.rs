@@ -69,62 +69,19 @@ pub fn validate_guided_circle_reach(
     Ok(())
 }
 
-/// The checks of a worm-driven rig (000): its operator follows the predefined path, so it
-/// needs the guided circle, the arm must start on it, and the rig needs its tables. Which law
-/// may drive it (one that commands worm motor torques) is the controller's law registry's check.
-pub(crate) fn validate_worm_rig(
+/// The guided circle, wherever it is used, is checked against the arm's reach (the worm-driven
+/// rig's own checks, that its operator has the circle and the arm starts on it, are the plant
+/// emulator's).
+pub(crate) fn validate_guided_path(
     s: &crate::schema::Scenario,
     file: &str,
 ) -> Result<(), ScenarioError> {
-    use crate::schema::TrajectoryConfig;
-    let circle = match &s.trajectory {
-        Some(TrajectoryConfig::GuidedCircle(c)) => Some(c),
-        _ => None,
-    };
-    if let Some(c) = circle {
+    if let Some(crate::schema::TrajectoryConfig::GuidedCircle(c)) = &s.trajectory {
         validate_guided_circle(c, file)?;
         let links = &s.arm.link;
         if let (Some(l1), Some(l2)) = (links.first(), links.get(1)) {
             validate_guided_circle_reach(c, l1.length, l2.length, file)?;
         }
-    }
-    if !s.plant.model.worm_driven() {
-        return Ok(());
-    }
-    let Some(circle) = circle else {
-        return Err(invalid(
-            file,
-            "trajectory.kind",
-            "not guided_circle",
-            "the worm-driven plants' operator follows a predefined path: use kind = \"guided_circle\"",
-        ));
-    };
-    let p = s.plant.dual_worm.as_ref().ok_or_else(|| {
-        invalid(file, "plant.dual_worm", "missing", "the worm-driven plants need a [plant.dual_worm] table (joint, backlash, contact, compliance, motor, sensors)")
-    })?;
-    crate::worm_plant::validate_dual_worm_plant(p, file)?;
-    let o = s.plant.operator.as_ref().ok_or_else(|| {
-        invalid(file, "plant.operator", "missing", "the worm-driven plants need a [plant.operator] table: the virtual person at the handle")
-    })?;
-    crate::operator_config::validate_operator(o, file)?;
-    // The arm must start on the path (the guided law starts at the nearest path point).
-    let arm = arm_model::Arm::new(&s.arm);
-    let tip = arm.forward(arm_model::Vec2::new(
-        s.plant.initial_q[0],
-        s.plant.initial_q[1],
-    ));
-    let off =
-        (tip - arm_model::Vec2::new(circle.center[0], circle.center[1])).norm() - circle.radius;
-    if off.abs() > 1e-3 {
-        return Err(invalid(
-            file,
-            "plant.initial_q",
-            format!("{:?}", s.plant.initial_q),
-            &format!(
-                "puts the tip {:.2} mm off the guided circle; start within 1 mm of it",
-                off.abs() * 1e3
-            ),
-        ));
     }
     Ok(())
 }
@@ -162,55 +119,13 @@ mod tests {
     }
 
     #[test]
-    fn a_worm_that_would_not_self_lock_is_refused_by_name() {
-        let e = err(
-            "mu_dynamic = [0.10, 0.14]\nepsilon = 0.001\nlead_angle = 0.05236\n\n[plant.dual_worm.motor]",
-            "mu_dynamic = [0.05, 0.14]\nepsilon = 0.001\nlead_angle = 0.05236\n\n[plant.dual_worm.motor]",
-        );
-        assert!(
-            e.contains("bad.toml")
-                && e.contains("plant.dual_worm.joint.mu_dynamic[0]")
-                && e.contains("self-lock"),
-            "{e}"
-        );
-    }
-
-    #[test]
-    fn the_plant_and_path_must_belong_together() {
-        let e = err(
-            "kind = \"guided_circle\"",
-            "kind = \"suresh_circle\"\nomega_rad_s = 1.0",
-        );
-        assert!(e.contains("trajectory"), "{e}");
+    fn a_guided_path_needs_a_run_length_and_must_be_reachable() {
         let e = err("duration_s = 60.0", "# no duration");
         assert!(e.contains("timing.duration_s"), "{e}");
-        let e = err(
-            "initial_q = [-0.4474627493818575, 1.4657681874647324]",
-            "initial_q = [-0.40, 1.4657681874647324]",
-        );
-        assert!(
-            e.contains("plant.initial_q") && e.contains("off the guided circle"),
-            "{e}"
-        );
         let e = err("center = [0.60, 0.15]", "center = [0.85, 0.15]");
         assert!(
             e.contains("trajectory.center") && e.contains("reaches"),
             "{e}"
         );
-    }
-
-    #[test]
-    fn the_operator_script_is_checked() {
-        let e = err("push = \"pointer\"", "push = \"fixed\"");
-        assert!(e.contains("plant.operator.fixed_direction"), "{e}");
-        let e = err("releases = [[20.0, 22.0]]", "releases = [[20.0, 19.0]]");
-        assert!(e.contains("plant.operator.releases[0]"), "{e}");
-        let e = err(
-            "force_profile = [[0.0, 0.0], [0.5, 0.0]",
-            "force_profile = [[0.0, 0.0], [0.0, 0.0]",
-        );
-        assert!(e.contains("plant.operator.force_profile[1][0]"), "{e}");
-        let e = err("substep_hz = 50000.0", "substep_hz = 10.0");
-        assert!(e.contains("plant.dual_worm.substep_hz"), "{e}");
     }
 }

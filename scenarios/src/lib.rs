@@ -5,9 +5,11 @@
 //! DESIGN.md lists `scenarios/` as a folder of TOML files; the schema lives beside them in this
 //! small crate because the controller, the plant emulator and the launcher must all read the
 //! very same file the very same way. It parses the common sections; the `[law]` table is handed
-//! to the law as TOML (the controller's law registry deserializes and checks it), so this crate
-//! depends on no law.
+//! to the law as TOML (the controller's law registry deserializes and checks it), and the
+//! model's own keys of `[plant]` to the plant (the plant emulator's registry deserializes and
+//! checks them), so this crate depends on no law and no plant.
 
+mod angle_frame;
 mod builtin;
 pub mod checks;
 mod controller_checks;
@@ -15,24 +17,22 @@ mod error;
 mod guided_path;
 mod law_config;
 mod law_table;
-mod operator_config;
 mod plant_checks;
-mod plant_parts;
+mod plant_table;
 mod safety_config;
 mod schema;
 mod trajectory_checks;
 mod trajectory_config;
 mod validate;
-mod worm_plant;
+mod worm_table;
 
+pub use angle_frame::AngleFrame;
 pub use builtin::{
     builtin_arm, builtin_scenario, BUILTIN_ARMS, BUILTIN_SCENARIOS, DEFAULT_SCENARIO,
 };
 pub use error::ScenarioError;
 pub use guided_path::{validate_guided_circle, validate_guided_circle_reach, GuidedCircleConfig};
 pub use law_config::{ActuatorConfig, DisturbanceConfig};
-pub use operator_config::{validate_operator, OperatorConfig, PushRule};
-pub use plant_parts::{AngleFrame, DriveKind, FrictionConfig, MotorConfig, NoiseConfig};
 pub use safety_config::{DeadlineConfig, HandleConfig, LimitsConfig, DEFAULT_SENSOR_STALE_NS};
 pub use schema::{
     ControllerConfig, PlantConfig, PlantModel, RtSection, SafetyConfig, Scenario, TimingConfig,
@@ -41,7 +41,4 @@ pub use schema::{
 /// The TOML crate the `[law]` table is written in (`Scenario::law` is a `toml::Table`).
 pub use toml;
 pub use trajectory_config::{MatsuokaConfig, SureshCircleConfig, XyStepsConfig, MAX_STEP_TARGETS};
-pub use worm_plant::{
-    validate_dual_worm_plant, validate_worm_table, DualWormPlantConfig, DualWormSensorConfig,
-    WormJointTable, WormMotorConfig,
-};
+pub use worm_table::{validate_worm_table, WormJointTable};

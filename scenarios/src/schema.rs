@@ -1,12 +1,10 @@
 //! The scenario schema: one complete experiment (arm, timing, real-time set-up, law,
 //! trajectory, plant), as read from TOML and as written back resolved into a run folder.
 
+use crate::angle_frame::AngleFrame;
 use crate::guided_path::GuidedCircleConfig;
-use crate::law_config::{ActuatorConfig, DisturbanceConfig};
-use crate::operator_config::OperatorConfig;
-use crate::plant_parts::{AngleFrame, FrictionConfig, MotorConfig, NoiseConfig};
+use crate::law_config::ActuatorConfig;
 use crate::trajectory_config::{MatsuokaConfig, SureshCircleConfig, XyStepsConfig};
-use crate::worm_plant::DualWormPlantConfig;
 use arm_model::ArmParams;
 use armloop_rt::RtRequest;
 use serde::{Deserialize, Serialize};
@@ -235,7 +233,7 @@ pub enum PlantModel {
     /// The rigid arm of `arm` with its viscous damping, torques applied at the joints.
     RigidArm,
     /// The Micro-Box rig (002): the arm driven by a DC geared motor per joint through a D/A,
-    /// taking motor currents; needs `[plant.motors]`.
+    /// taking motor currents; its `[plant.motors]` is the plant emulator's to check.
     MicroboxRig,
     /// The dual-worm arm of 000 (two worms per joint, backlash cancelled), taking motor
     /// torques [alpha1, beta1, alpha2, beta2]; needs `[plant.dual_worm]` and `[plant.operator]`.
@@ -245,15 +243,29 @@ pub enum PlantModel {
 }
 
 impl PlantModel {
+    /// The model's name as a file writes it (e.g. "microbox_rig").
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::RigidArm => "rigid_arm",
+            Self::MicroboxRig => "microbox_rig",
+            Self::DualWormArm => "dual_worm_arm",
+            Self::SingleWormArm => "single_worm_arm",
+        }
+    }
+
     /// True for the worm-driven rigs of 000: they take worm motor torques, not joint torques.
     pub fn worm_driven(self) -> bool {
         matches!(self, Self::DualWormArm | Self::SingleWormArm)
     }
 }
 
-/// `[plant]`.
+/// `[plant]`: the keys every plant has or that others read (the model, the initial state, the
+/// driver's command timeout); every other key, with its sub-tables (`[plant.motors]`,
+/// `[plant.dual_worm]`, ...), is the model's own config, kept as TOML in `settings`: the plant
+/// emulator's registry deserializes and validates it, so this crate depends on no plant.
+/// (`deny_unknown_fields` does not combine with `flatten`: the plant's own struct refuses an
+/// unknown key, by name.)
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
 pub struct PlantConfig {
     /// Model.
     pub model: PlantModel,
@@ -262,11 +274,6 @@ pub struct PlantConfig {
     /// Initial joint velocities (rad/s).
     #[serde(default)]
     pub initial_dq: [f64; 2],
-    /// Fixed integration sub-steps per period.
-    #[serde(default = "default_substeps")]
-    pub substeps: u32,
-    /// Encoder counts per revolution (980 on the Micro-Box rig: 245 ppr × 4).
-    pub encoder_counts_per_rev: u32,
     /// Brake if no fresh command arrived within this many periods. Absent: 3 periods, but
     /// never less than [`MIN_DEFAULT_COMMAND_TIMEOUT_NS`] (see [`PlantConfig::command_timeout_ns`]).
     #[serde(default)]
@@ -274,27 +281,9 @@ pub struct PlantConfig {
     /// The frame `initial_q` is written in; loading converts frame B to frame A.
     #[serde(default)]
     pub initial_q_frame: AngleFrame,
-    /// The plant reports its true joint velocity (a tachometer; `HAS_VELOCITY`).
-    #[serde(default)]
-    pub velocity_sensor: bool,
-    /// Joint friction beyond the arm file's damping.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub friction: Option<FrictionConfig>,
-    /// 001 eq. (7): tau_d = k(t) sign(q'), in the plant only.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub disturbance: Option<DisturbanceConfig>,
-    /// The DC geared motors of `model = "microbox_rig"`.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub motors: Option<MotorConfig>,
-    /// Seeded sensor noise.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub noise: Option<NoiseConfig>,
-    /// The worm-driven joints, compliance, motors and sensors of 000's rig.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub dual_worm: Option<DualWormPlantConfig>,
-    /// The virtual operator at 000's handle.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub operator: Option<OperatorConfig>,
+    /// The model's own keys and tables, as written (see `plant_table.rs`).
+    #[serde(flatten)]
+    pub settings: toml::Table,
 }
 
 /// The shortest default command timeout (100 ms, the EtherCAT SyncManager watchdog's default).
@@ -313,8 +302,4 @@ impl PlantConfig {
             None => (3 * period_ns).max(MIN_DEFAULT_COMMAND_TIMEOUT_NS),
         }
     }
-}
-
-fn default_substeps() -> u32 {
-    10
 }

@@ -2,7 +2,7 @@
 //! step targets of 002 Figs. 7-10, Suresh's corrected circle (errata 001-1), and the Matsuoka
 //! oscillator (001, SEEDS-SPEC §2.2).
 
-use crate::plant_parts::AngleFrame;
+use crate::angle_frame::AngleFrame;
 use serde::{Deserialize, Serialize};
 
 /// The most step targets an `xy_steps` trajectory holds (fixed storage in the controller).

@@ -3,10 +3,10 @@
 //! error names the file, the field and what is allowed. The `[law]` table is the law's own:
 //! the controller's law registry deserializes and checks it (see [`Scenario::law_settings`]).
 
+use crate::angle_frame::AngleFrame;
 use crate::builtin::{builtin_arm, builtin_scenario};
 use crate::checks::invalid;
 use crate::error::ScenarioError;
-use crate::plant_parts::AngleFrame;
 use crate::schema::{Scenario, TimingConfig, TrajectoryConfig};
 use arm_model::ArmParams;
 use arm_model::{frame_b_to_a, Vec2};
@@ -122,8 +122,9 @@ impl Scenario {
             ));
         }
         crate::plant_checks::validate_plant(&self.plant, file)?;
-        crate::plant_checks::validate_plant_parts(self, file)?;
-        crate::guided_path::validate_worm_rig(self, file)?;
+        crate::plant_checks::validate_plant_interface(self, file)?;
+        crate::law_table::finite_numbers(&self.plant.settings, "plant", file)?;
+        crate::guided_path::validate_guided_path(self, file)?;
         self.safety.validate(file)?;
         for (who, rt) in [
             ("rt.controller", &self.rt.controller),

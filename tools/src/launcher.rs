@@ -45,6 +45,7 @@ pub fn resolve_scenario(req: &RunRequest) -> Result<(Scenario, String), ToolErro
         s.timing.duration_s = Some(d);
     }
     s.validate(&file)?;
+    plant_emulator::registry::validate(&s, &file)?;
     controller::runtime::check_scenario(&s, &file)?;
     Ok((s, file))
 }

@@ -118,6 +118,7 @@ pub fn run_lockstep(
     file: &str,
     mut sink: impl FnMut(&TelemetryFrame) -> std::io::Result<()>,
 ) -> Result<ControllerReport, LockstepError> {
+    plant_emulator::registry::validate(scenario, file).map_err(ToolError::from)?;
     let mut cycle: ControllerCycle =
         controller::runtime::check_scenario(scenario, file).map_err(ToolError::from)?;
     let period_ns = scenario.timing.period_ns();

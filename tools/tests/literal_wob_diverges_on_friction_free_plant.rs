@@ -3,13 +3,15 @@
 //! point-mass plant, and the M_x(q) variant stays stable on the very same plant.
 
 use controller::laws::p002_workspace::WobNominal;
+use plant_emulator::rigid_plant::RigidPlantConfig;
 use scenarios::Scenario;
 
 /// Largest tip error (m) and the fault, if the run ended on one.
 fn run(observer: WobNominal) -> (f64, Option<String>) {
     let mut s = Scenario::builtin("microbox-wob-literal-frictionless").unwrap();
     assert_eq!(s.arm.link[0].damping, 0.0);
-    assert!(s.plant.friction.is_none());
+    let plant: RigidPlantConfig = s.plant_settings("test").unwrap();
+    assert!(plant.friction.is_none());
     let name = match observer {
         WobNominal::ScalarMass => "scalar_mass",
         WobNominal::CartesianMass => "cartesian_mass",

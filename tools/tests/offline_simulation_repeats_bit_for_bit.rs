@@ -1,6 +1,7 @@
 //! `armloop simulate` is repeatable bit for bit: the same scenario (with seeded drive noise)
 //! run twice writes byte-identical telemetry.csv files.
 
+use plant_emulator::rigid_plant::RigidPlantConfig;
 use scenarios::Scenario;
 
 fn tmp(name: &str) -> std::path::PathBuf {
@@ -12,11 +13,9 @@ fn tmp(name: &str) -> std::path::PathBuf {
 #[test]
 fn offline_simulation_repeats_bit_for_bit() {
     let s = Scenario::builtin("microbox-method3").unwrap();
+    let plant: RigidPlantConfig = s.plant_settings("microbox-method3").unwrap();
     assert!(
-        s.plant
-            .noise
-            .as_ref()
-            .is_some_and(|n| n.current_std_a > 0.0),
+        plant.noise.as_ref().is_some_and(|n| n.current_std_a > 0.0),
         "the scenario must draw noise"
     );
     let (a, b) = (tmp("a"), tmp("b"));
@@ -30,9 +29,11 @@ fn offline_simulation_repeats_bit_for_bit() {
     assert_eq!(sa.mode, "offline");
     // Another seed gives another run: the noise really enters.
     let mut s2 = s.clone();
-    if let Some(n) = s2.plant.noise.as_mut() {
+    let mut plant2 = plant.clone();
+    if let Some(n) = plant2.noise.as_mut() {
         n.seed += 1;
     }
+    s2.plant.set_settings(&plant2).unwrap();
     let c = tmp("c");
     tools::simulate::simulate_into(&s2, "seed+1", &c).unwrap();
     assert!(std::fs::read(c.join("telemetry.csv")).unwrap() != ta);

@@ -4,10 +4,10 @@
 //! Integrated with small fixed semi-implicit Euler sub-steps (the contact is stiff).
 
 use super::compliance::LinkSpring;
+use super::config::DualWormPlantConfig;
 use super::joint::WormJoint;
 use super::mesh::Mesh;
 use arm_model::{Arm, ArmParams, Vec2};
-use scenarios::DualWormPlantConfig;
 
 /// Which joints the arm has.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

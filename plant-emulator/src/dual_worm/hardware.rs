@@ -5,7 +5,9 @@
 //! constructor from a scenario, and its truth as an [`EmulatedPlant`].
 
 use super::arm::{DriveKind, DualWormArm};
+use super::config::{DualWormPlantConfig, WormRigConfig};
 use super::operator::{HandleState, PathView, VirtualOperator};
+use super::operator_config::OperatorConfig;
 use super::sensors::DualWormSensors;
 use super::truth::{MotionTruth, TruthRecorder};
 use crate::error::PlantBuildError;
@@ -16,7 +18,7 @@ use hw_driver::{
     SensorReading,
 };
 use ipc_types::CommandMode;
-use scenarios::{DualWormPlantConfig, GuidedCircleConfig, OperatorConfig, PlantModel};
+use scenarios::{GuidedCircleConfig, PlantModel};
 
 /// Everything the rig is built from.
 #[derive(Debug, Clone)]
@@ -212,18 +214,15 @@ impl DualWormEmulator {
         let Some(scenarios::TrajectoryConfig::GuidedCircle(path)) = &s.trajectory else {
             return Err(PlantBuildError::MissingPath(model));
         };
+        let rig: WormRigConfig = crate::registry::settings(s)?;
         Ok(Self::new(&RigSpec {
             arm: &s.arm,
-            plant: s
-                .plant
-                .dual_worm
-                .as_ref()
-                .ok_or(missing("plant.dual_worm"))?,
+            plant: rig.dual_worm.as_ref().ok_or(missing("plant.dual_worm"))?,
             kind,
-            operator: s.plant.operator.as_ref().ok_or(missing("plant.operator"))?,
+            operator: rig.operator.as_ref().ok_or(missing("plant.operator"))?,
             path,
             initial_q: s.plant.initial_q,
-            encoder_counts_per_rev: s.plant.encoder_counts_per_rev,
+            encoder_counts_per_rev: rig.encoder_counts_per_rev,
             period_ns: s.timing.period_ns(),
             f_u_min: s.safety.handle.map(|h| h.f_u_min).unwrap_or(0.0),
         }))

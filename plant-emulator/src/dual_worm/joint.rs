@@ -11,10 +11,11 @@
 //! "+" flank (it pushes +), beta against the "-" flank (it pushes -), so the wheel is
 //! clamped between them.
 
+use super::config::WormMotorConfig;
 use super::friction::ThreadFriction;
 use super::mesh::Mesh;
 use super::motor::WormMotor;
-use scenarios::{WormJointTable, WormMotorConfig};
+use scenarios::WormJointTable;
 
 /// One worm and its motor.
 #[derive(Debug, Clone, Copy, PartialEq)]

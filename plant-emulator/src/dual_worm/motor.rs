@@ -2,7 +2,7 @@
 //! (000 Sec. 6: motor output torque regulated by measuring the armature current).
 //! L di/dt = V - R i - K_e omega, torque K_t i, V from the PI within the supply.
 
-use scenarios::WormMotorConfig;
+use super::config::WormMotorConfig;
 
 /// One worm motor and its current loop (all values at the worm shaft).
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -4,8 +4,9 @@
 //! against the path, or fixed), turns toward that direction with a first-order lag, releases
 //! and re-grips at scripted times, and may push beyond the maximum allowable force.
 
+use super::operator_config::{OperatorConfig, PushRule};
 use arm_model::Vec2;
-use scenarios::{GuidedCircleConfig, OperatorConfig, PushRule};
+use scenarios::GuidedCircleConfig;
 use std::f64::consts::PI;
 
 /// What the hand does to the handle now.

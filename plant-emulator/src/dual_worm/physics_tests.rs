@@ -4,16 +4,15 @@
 //! paper's eq. (11), and the static compliance calibration.
 
 use super::arm::{DriveKind, DualWormArm};
+use super::config::DualWormPlantConfig;
 use super::joint::WormJoint;
 use super::mesh::Mesh;
 use arm_model::{ArmParams, Elbow, Vec2};
-use scenarios::DualWormPlantConfig;
 
 /// The rig of the shipped scenario `reedman-pointer` (one source for the numbers).
 pub(crate) fn plant_cfg() -> DualWormPlantConfig {
-    scenarios::Scenario::builtin("reedman-pointer")
+    super::rig_config(&scenarios::Scenario::builtin("reedman-pointer").unwrap())
         .unwrap()
-        .plant
         .dual_worm
         .unwrap()
 }

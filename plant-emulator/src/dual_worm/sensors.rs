@@ -3,11 +3,11 @@
 //! 12-bit A/D with seeded Gaussian noise, and the dead-man switch.
 
 use super::arm::DualWormArm;
+use super::config::DualWormSensorConfig;
 use super::operator::HandleState;
 use crate::encoder::Encoder;
 use crate::noise::NoiseSource;
 use hw_driver::SensorReading;
-use scenarios::DualWormSensorConfig;
 
 /// A bipolar A/D converter: rounds to its step and clips at ± full scale.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -2,10 +2,12 @@
 //! straight at the joints (the rigid arm), or motor currents into a DC gearmotor per joint
 //! (the Micro-Box rig of 002, which needs `[plant.motors]`).
 
+use super::RigidPlantConfig;
 use super::{Drive, MicroboxRig, RigidArmPlant};
 use crate::dc_motor::DcMotor;
 use crate::error::PlantBuildError;
 use crate::plant::EmulatedPlant;
+use crate::registry::settings;
 use crate::rigid_arm::RigidArm;
 use arm_model::Vec2;
 use hw_driver::Actuation;
@@ -43,22 +45,21 @@ impl Drive for MotorCurrents {
 /// `model = "rigid_arm"`: the scenario's arm, torques at the joints (any `[plant.motors]` is
 /// not part of this plant).
 pub fn rigid_arm(s: &Scenario) -> Result<Box<dyn EmulatedPlant>, PlantBuildError> {
-    Ok(Box::new(RigidArmPlant::new(s, None)))
+    let p: RigidPlantConfig = settings(s)?;
+    Ok(Box::new(RigidArmPlant::new(s, &p, None)))
 }
 
 /// `model = "microbox_rig"`: the scenario's arm driven by the two gearmotors of
 /// `[plant.motors]`.
 pub fn microbox_rig(s: &Scenario) -> Result<Box<dyn EmulatedPlant>, PlantBuildError> {
-    let m = s
-        .plant
-        .motors
-        .as_ref()
-        .ok_or(PlantBuildError::MissingSection {
-            model: PlantModel::MicroboxRig,
-            section: "plant.motors",
-        })?;
+    let p: RigidPlantConfig = settings(s)?;
+    let m = p.motors.as_ref().ok_or(PlantBuildError::MissingSection {
+        model: PlantModel::MicroboxRig,
+        section: "plant.motors",
+    })?;
     Ok(Box::new(MicroboxRig::new(
         s,
+        &p,
         Some([DcMotor::from_config(m); 2]),
     )))
 }

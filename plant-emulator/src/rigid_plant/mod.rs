@@ -5,8 +5,12 @@
 //! joints: [`JointTorques`] (the rigid arm) or [`MotorCurrents`] (the Micro-Box rig,
 //! `drives.rs`).
 
+mod config;
 mod drives;
 
+pub use config::{
+    validate_encoder, DriveKind, FrictionConfig, MotorConfig, NoiseConfig, RigidPlantConfig,
+};
 pub use drives::{microbox_rig, rigid_arm, JointTorques, MotorCurrents};
 
 use crate::dc_motor::DcMotor;
@@ -22,7 +26,14 @@ use hw_driver::{
     SensorReading,
 };
 use ipc_types::CommandMode;
-use scenarios::{NoiseConfig, PlantModel, Scenario};
+use scenarios::{PlantModel, Scenario, ScenarioError};
+
+/// The registry's validator of `model = "rigid_arm"` and `"microbox_rig"`: their own keys
+/// deserialize into [`RigidPlantConfig`] and pass its checks.
+pub fn validate(s: &Scenario, file: &str) -> Result<(), ScenarioError> {
+    s.plant_settings::<RigidPlantConfig>(file)?
+        .validate(s, file)
+}
 
 /// How commands reach the rigid arm's joints: all that tells the rigid-arm plants apart.
 pub trait Drive {
@@ -57,9 +68,9 @@ pub type RigidArmPlant = RigidPlant<JointTorques>;
 pub type MicroboxRig = RigidPlant<MotorCurrents>;
 
 impl<D: Drive> RigidPlant<D> {
-    /// The scenario's rigid arm at its initial state, with `motors` (if any) driving it.
-    fn new(s: &Scenario, motors: Option<[DcMotor; 2]>) -> Self {
-        let p = &s.plant;
+    /// The scenario's rigid arm at its initial state (its own keys `p`), with `motors` (if
+    /// any) driving it.
+    fn new(s: &Scenario, p: &RigidPlantConfig, motors: Option<[DcMotor; 2]>) -> Self {
         let loads = Loads::new(
             p.friction.as_ref().map(JointFriction::from_config),
             p.disturbance
@@ -67,7 +78,8 @@ impl<D: Drive> RigidPlant<D> {
                 .map(scenarios::DisturbanceConfig::model),
             motors,
         );
-        let plant = RigidArm::new(&s.arm, p.initial_q, p.initial_dq, p.substeps).with_loads(loads);
+        let plant = RigidArm::new(&s.arm, s.plant.initial_q, s.plant.initial_dq, p.substeps)
+            .with_loads(loads);
         Self {
             plant,
             encoder: Encoder::new(p.encoder_counts_per_rev),

@@ -15,7 +15,8 @@ pub use super::reedman_tracking::{tracking, Tracking};
 use crate::error::ToolError;
 use arm_model::Vec2;
 use plant_emulator::dual_worm::DriveKind;
-use scenarios::{PushRule, Scenario};
+use plant_emulator::dual_worm::{edit_rig_config, PushRule};
+use scenarios::Scenario;
 use serde::Serialize;
 use std::path::Path;
 
@@ -137,12 +138,14 @@ fn run_one(s: &Scenario, dir: &Path, plots: bool) -> Result<(RunResult, Tracking
     Ok((r, t))
 }
 
-fn rigid(mut s: Scenario) -> Scenario {
-    if let Some(p) = s.plant.dual_worm.as_mut() {
-        p.link_compliance = false;
-    }
+fn rigid(mut s: Scenario) -> Result<Scenario, ToolError> {
+    edit_rig_config(&mut s, |c| {
+        if let Some(p) = c.dual_worm.as_mut() {
+            p.link_compliance = false;
+        }
+    })?;
     s.name = format!("{}-rigid", s.name);
-    s
+    Ok(s)
 }
 
 /// Runs paper 000's experiments into `out/reedman/`.
@@ -154,7 +157,7 @@ pub fn reproduce(out: &Path, hil: bool) -> Result<ReedmanResult, ToolError> {
 
     let (_, pointer_t) = run_one(&pointer, &dir.join("pointer"), true)?;
     let (_, tangent_t) = run_one(&tangent, &dir.join("tangent"), true)?;
-    let (_, rigid_t) = run_one(&rigid(pointer.clone()), &dir.join("pointer-rigid"), true)?;
+    let (_, rigid_t) = run_one(&rigid(pointer.clone())?, &dir.join("pointer-rigid"), true)?;
     let (_, single_t) = run_one(&single, &dir.join("single-worm"), true)?;
 
     // A push beyond the maximum allowable force (000 Sec. 7): 35 N for 2 s.
@@ -162,19 +165,21 @@ pub fn reproduce(out: &Path, hil: bool) -> Result<ReedmanResult, ToolError> {
     alarm.name = "reedman-alarm".to_string();
     alarm.timing.duration_s = Some(20.0);
     let peak = 35.0;
-    if let Some(o) = alarm.plant.operator.as_mut() {
-        o.push = PushRule::Pointer;
-        o.force_profile = vec![
-            [0.0, 0.0],
-            [0.5, 0.0],
-            [1.5, 10.0],
-            [8.0, 10.0],
-            [9.0, peak],
-            [11.0, peak],
-            [12.0, 10.0],
-        ];
-        o.releases.clear();
-    }
+    edit_rig_config(&mut alarm, |c| {
+        if let Some(o) = c.operator.as_mut() {
+            o.push = PushRule::Pointer;
+            o.force_profile = vec![
+                [0.0, 0.0],
+                [0.5, 0.0],
+                [1.5, 10.0],
+                [8.0, 10.0],
+                [9.0, peak],
+                [11.0, peak],
+                [12.0, 10.0],
+            ];
+            o.releases.clear();
+        }
+    })?;
     let (alarm_r, alarm_t) = run_one(&alarm, &dir.join("alarm"), false)?;
     let alarm = AlarmResult {
         peak_force_n: peak,
@@ -204,10 +209,12 @@ pub fn reproduce(out: &Path, hil: bool) -> Result<ReedmanResult, ToolError> {
     };
     for seed in SWEEP_SEEDS {
         let mut s = pointer.clone();
-        if let Some(p) = s.plant.dual_worm.as_mut() {
-            p.sensors.seed = seed;
-        }
-        for (rigid_run, sc) in [(false, s.clone()), (true, rigid(s))] {
+        edit_rig_config(&mut s, |c| {
+            if let Some(p) = c.dual_worm.as_mut() {
+                p.sensors.seed = seed;
+            }
+        })?;
+        for (rigid_run, sc) in [(false, s.clone()), (true, rigid(s)?)] {
             let r = reedman_run::run(&sc)?;
             let t = tracking(&r, &sc)?;
             seed_sweep.motion_against_user_samples += t.motion_against_user_samples;

@@ -42,11 +42,8 @@ pub struct ReversalResult {
 /// Runs the test on `s`'s rig (its law settings, sensors, estimator), drive `kind`.
 pub fn reversal(s: &Scenario, kind: DriveKind) -> Result<ReversalResult, ToolError> {
     let bad = |what: &str| ToolError::RunFailed(format!("reedman reversal test: {what}"));
-    let mut plant = s
-        .plant
-        .dual_worm
-        .clone()
-        .ok_or_else(|| bad("no [plant.dual_worm]"))?;
+    let rig = plant_emulator::dual_worm::rig_config(s)?;
+    let mut plant = rig.dual_worm.ok_or_else(|| bad("no [plant.dual_worm]"))?;
     plant.link_compliance = false;
     let (c, _) = ReedmanConfig::from_scenario(s, &format!("scenario {}", s.name))?;
     let Some(TrajectoryConfig::GuidedCircle(path)) = &s.trajectory else {
@@ -57,7 +54,7 @@ pub fn reversal(s: &Scenario, kind: DriveKind) -> Result<ReversalResult, ToolErr
         .inverse(Vec2::new(path.center[0], path.center[1]), c.elbow)
         .map_err(|e| bad(&e.to_string()))?;
     let mut arm = DualWormArm::new(&s.arm, &plant, kind, [q0[0], q0[1]]);
-    let mut sensors = DualWormSensors::new(&plant.sensors, s.plant.encoder_counts_per_rev);
+    let mut sensors = DualWormSensors::new(&plant.sensors, rig.encoder_counts_per_rev);
     let mut law = UnwindingLaw::from_config(&c, kind == DriveKind::SingleWorm);
     let mut estimator = VelocityEstimator::new(&s.controller.velocity);
     let dt = s.timing.period_ns() as f64 * 1e-9;

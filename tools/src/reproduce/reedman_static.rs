@@ -7,7 +7,8 @@ use crate::error::ToolError;
 use arm_model::{Arm, Vec2};
 use controller::laws::p000_guided::ReedmanConfig;
 use plant_emulator::dual_worm::{DriveKind, DualWormEmulator, RigSpec};
-use scenarios::{OperatorConfig, PushRule, Scenario, TrajectoryConfig};
+use plant_emulator::dual_worm::{OperatorConfig, PushRule};
+use scenarios::{Scenario, TrajectoryConfig};
 use serde::Serialize;
 
 /// The compliance test.
@@ -65,8 +66,8 @@ fn rig(
     let bad = |what: &str| {
         ToolError::RunFailed(format!("reedman static test: the scenario has no {what}"))
     };
-    let plant = s
-        .plant
+    let rig_config = plant_emulator::dual_worm::rig_config(s)?;
+    let plant = rig_config
         .dual_worm
         .as_ref()
         .ok_or_else(|| bad("[plant.dual_worm]"))?;
@@ -89,7 +90,7 @@ fn rig(
         operator: &operator,
         path,
         initial_q: q0,
-        encoder_counts_per_rev: s.plant.encoder_counts_per_rev,
+        encoder_counts_per_rev: rig_config.encoder_counts_per_rev,
         period_ns: s.timing.period_ns(),
         f_u_min: 0.0,
     }))
@@ -148,7 +149,8 @@ pub fn compliance(s: &Scenario) -> Result<StaticResult, ToolError> {
 pub fn unpowered(s: &Scenario, kind: DriveKind) -> Result<UnpoweredResult, ToolError> {
     let (arm, _, q0) = centre_pose(s)?;
     let force = 50.0;
-    let plant = s.plant.dual_worm.as_ref().ok_or_else(|| {
+    let rig_config = plant_emulator::dual_worm::rig_config(s)?;
+    let plant = rig_config.dual_worm.as_ref().ok_or_else(|| {
         ToolError::RunFailed("reedman 50 N test: no [plant.dual_worm]".to_string())
     })?;
     let backlash = plant.backlash_deg.to_radians();

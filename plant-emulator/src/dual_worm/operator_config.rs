@@ -1,8 +1,8 @@
 //! The virtual operator at 000's handle (`[plant.operator]`): how it pushes, when it lets go,
-//! and the validation of its script.
+//! and the validation of its script. Part of the worm-driven rigs' config (`config.rs`).
 
-use crate::checks::{invalid, non_negative};
-use crate::error::ScenarioError;
+use scenarios::checks::{invalid, non_negative};
+use scenarios::ScenarioError;
 use serde::{Deserialize, Serialize};
 
 /// How the virtual operator chooses the direction of the push.
