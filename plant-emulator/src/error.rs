@@ -29,9 +29,9 @@ pub enum PlantError {
     Output { file: String, reason: String },
 }
 
-/// Why the registry could not build the plant a scenario names. Scenario validation reports
-/// each of these first, with the file and the field; the registry still refuses instead of
-/// building half a plant.
+/// Why the registry could not build the plant a scenario names. `registry::validate` (with
+/// the scenario's own validation) reports each of these first, with the file and the field;
+/// the registry still refuses instead of building half a plant.
 #[derive(Debug, Clone, PartialEq, Eq, Error)]
 pub enum PlantBuildError {
     /// The model's own `[plant]` keys do not deserialize into its config type (the message

@@ -51,8 +51,9 @@ pub(crate) fn refuse_old_law_tables(table: &toml::Table, file: &str) -> Result<(
     Ok(())
 }
 
-/// Every number in a law's table must be finite: the law judges its values, but a NaN or an
-/// infinity is never a setting (and would not compare equal to itself after a round trip).
+/// Every number in a raw table (a law's `[law]`, a plant's own `[plant]` keys) must be finite:
+/// its owner judges the values, but a NaN or an infinity is never a setting (and would not
+/// compare equal to itself after a round trip).
 pub(crate) fn finite_numbers(t: &toml::Table, at: &str, file: &str) -> Result<(), ScenarioError> {
     fn check(v: &toml::Value, at: &str, file: &str) -> Result<(), ScenarioError> {
         match v {
