@@ -165,3 +165,24 @@ fn the_operator_script_is_checked() {
     );
     assert!(e.contains("plant.dual_worm.substep_hz"), "{e}");
 }
+
+#[test]
+fn the_plant_binary_refuses_a_bad_plant_table_before_it_serves() {
+    let text = scenarios::builtin_scenario("microbox-method1").unwrap();
+    let dir = std::env::temp_dir().join(format!("armloop-plantbin-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("bad.toml");
+    std::fs::write(&file, text.replacen("dac_bits = 16", "dac_bits = 40", 1)).unwrap();
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_plant-emulator"))
+        .args(["run", "--max-ticks", "1", "--scenario"])
+        .arg(&file)
+        .output()
+        .unwrap();
+    std::fs::remove_dir_all(&dir).ok();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "the plant started: {stderr}");
+    assert!(
+        stderr.contains("bad.toml") && stderr.contains("plant.motors.dac_bits"),
+        "{stderr}"
+    );
+}
