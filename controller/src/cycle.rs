@@ -203,10 +203,8 @@ impl ControllerCycle {
                 r
             }
         });
-        let x_ref = reference
-            .map(|r| r.tip(&self.arm))
-            .unwrap_or(self.last_x_ref);
         let Some(used) = self.last else {
+            let x_ref = self.x_ref_of(reference.as_ref());
             return self.braking(Vec2::zeros(), x_ref, None, fresh);
         };
         let q = Vec2::new(used.q[0], used.q[1]);
@@ -214,6 +212,7 @@ impl ControllerCycle {
             || permission == Permission::Brake
             || self.law_fault.is_some()
         {
+            let x_ref = self.x_ref_of(reference.as_ref());
             return self.safe_stop(t_s, q, x_ref, &used, fresh, events, now_ns);
         }
         let m = Measurement::decode(&used, t_s, self.estimator.estimate());
@@ -258,6 +257,7 @@ impl ControllerCycle {
                     ),
                 };
                 self.law_fault = Some(fault);
+                let x_ref = self.x_ref_of(reference.as_ref());
                 events.push(Event {
                     t_ns: now_ns,
                     source: armloop_rt::EventSource::Controller,
@@ -268,6 +268,15 @@ impl ControllerCycle {
                 self.braking(q, x_ref, Some(&used), fresh)
             }
         }
+    }
+
+    /// The tip reference shown when no law command gives one (braking, the safe stop): the
+    /// time reference's tip, or the last one a law reported. Computed only on those paths; a
+    /// law's command carries its own `x_ref`.
+    fn x_ref_of(&self, reference: Option<&Reference>) -> Vec2 {
+        reference
+            .map(|r| r.tip(&self.arm))
+            .unwrap_or(self.last_x_ref)
     }
 
     /// The output of a law's command `cmd` on measurement `m` (tip at `x`).

@@ -4,7 +4,6 @@
 //! library code with a `step`, shared with the offline simulator.
 
 pub mod actuator;
-pub mod alloc_guard;
 pub mod cycle;
 pub mod cycle_output;
 pub mod deadline;

@@ -1,7 +1,7 @@
 //! `controller`: the real-time control daemon of one arm.
 
+use armloop_rt::alloc_guard::CountingAllocator;
 use clap::Parser;
-use controller::alloc_guard::CountingAllocator;
 use controller::runtime::{run_controller_with, FaultInjection};
 use controller::ControllerError;
 use scenarios::Scenario;
@@ -65,7 +65,7 @@ fn run(cli: Cli) -> Result<bool, ControllerError> {
 }
 
 fn main() -> ExitCode {
-    controller::alloc_guard::abort_on_rt_heap_allocation(
+    armloop_rt::alloc_guard::abort_on_rt_heap_allocation(
         std::env::var_os("ARMLOOP_ABORT_ON_RT_ALLOC").is_some(),
     );
     match run(Cli::parse()) {

@@ -193,6 +193,7 @@ impl<H: Hardware, C: Clock> DriverCore<H, C> {
         let rx_ns = self.clock.now_ns();
         while let Some(cmd) = port.next_command() {
             if let Some(pid) = self.take(&cmd, rx_ns, &mut report) {
+                report.new_controller = Some(pid);
                 port.new_controller(pid);
             }
         }
@@ -226,7 +227,6 @@ impl<H: Hardware, C: Clock> DriverCore<H, C> {
                 self.guard.new_controller();
             }
             self.controller_pid = pid;
-            report.new_controller = Some(pid);
             new_controller = Some(pid);
         }
         // Only a command that asks for motion is applied, so only its mode matters: a brake

@@ -14,17 +14,27 @@ impl Scenario {
         &self,
         file: &str,
     ) -> Result<T, ScenarioError> {
-        toml::Value::Table(self.law.clone())
-            .try_into()
-            .map_err(|e: toml::de::Error| ScenarioError::Syntax {
-                file: file.to_string(),
-                reason: format!(
-                    "[law] (the settings of law = \"{}\"): {}",
-                    self.controller.law,
-                    crate::validate::one_line(e.message())
-                ),
-            })
+        table_as(
+            &self.law,
+            &format!("[law] (the settings of law = \"{}\")", self.controller.law),
+            file,
+        )
     }
+}
+
+/// A raw table (a law's `[law]`, a plant's own `[plant]` keys) as its owner's settings type
+/// `T`; `what` names the table in the message, which also names the wrong or unknown key.
+pub(crate) fn table_as<T: serde::de::DeserializeOwned>(
+    t: &toml::Table,
+    what: &str,
+    file: &str,
+) -> Result<T, ScenarioError> {
+    toml::Value::Table(t.clone())
+        .try_into()
+        .map_err(|e: toml::de::Error| ScenarioError::Syntax {
+            file: file.to_string(),
+            reason: format!("{what}: {}", crate::validate::one_line(e.message())),
+        })
 }
 
 /// The keys `[controller]` has; any other table under it is a law's settings in the shape

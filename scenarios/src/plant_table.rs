@@ -14,16 +14,14 @@ impl Scenario {
         &self,
         file: &str,
     ) -> Result<T, ScenarioError> {
-        toml::Value::Table(self.plant.settings.clone())
-            .try_into()
-            .map_err(|e: toml::de::Error| ScenarioError::Syntax {
-                file: file.to_string(),
-                reason: format!(
-                    "[plant] (the settings of model = \"{}\"): {}",
-                    self.plant.model.as_str(),
-                    crate::validate::one_line(e.message())
-                ),
-            })
+        crate::law_table::table_as(
+            &self.plant.settings,
+            &format!(
+                "[plant] (the settings of model = \"{}\")",
+                self.plant.model.as_str()
+            ),
+            file,
+        )
     }
 }
 

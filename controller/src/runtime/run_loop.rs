@@ -4,8 +4,8 @@
 
 use super::inject::FaultInjection;
 use super::setup::Daemon;
-use crate::alloc_guard::{prefault_pool, rt_alloc_stats, RtSection};
 use crate::cycle::ControllerCycle;
+use armloop_rt::alloc_guard::{prefault_pool, rt_alloc_stats, RtSection};
 use armloop_rt::{Clock, TerminationFlag};
 use ipc_types::command_flags;
 
