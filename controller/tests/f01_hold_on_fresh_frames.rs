@@ -63,7 +63,10 @@ fn brakes_on(
         let f = bad(&mut r);
         let out = r.step(f);
         if out.flags & command_flags::BRAKE != 0 {
-            assert!(is_brake(&out), "{cause:?}/{kind}: a brake with torque: {out:?}");
+            assert!(
+                is_brake(&out),
+                "{cause:?}/{kind}: a brake with torque: {out:?}"
+            );
             braked_at = Some(i);
             r.k -= 1; // event_now looks at the cycle just run
             assert!(
@@ -94,7 +97,10 @@ fn brakes_on(
     for i in 0..20 {
         let q = r.q0;
         let out = r.fresh(q);
-        assert!(is_brake(&out), "{cause:?}/{kind}: released {i} cycles after: {out:?}");
+        assert!(
+            is_brake(&out),
+            "{cause:?}/{kind}: released {i} cycles after: {out:?}"
+        );
     }
 }
 

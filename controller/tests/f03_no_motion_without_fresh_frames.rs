@@ -18,14 +18,21 @@ fn f03_no_reference_advance_or_law_step_without_a_fresh_frame() {
     assert!(r.step(Some(repeat)).fresh);
     let steps_after_new = r.calls.steps.load(Ordering::Relaxed);
     assert_eq!(steps_after_new, steps + 1);
-    for (i, frame) in [None, Some(repeat), None, Some(repeat), None].into_iter().enumerate() {
+    for (i, frame) in [None, Some(repeat), None, Some(repeat), None]
+        .into_iter()
+        .enumerate()
+    {
         let before = r.c.reference_time_s();
         let out = r.step(frame);
         assert_eq!(
             r.c.reference_time_s(),
             before,
             "cycle {i} without a fresh frame ({}) advanced the reference",
-            if frame.is_some() { "the same frame again" } else { "nothing new" }
+            if frame.is_some() {
+                "the same frame again"
+            } else {
+                "nothing new"
+            }
         );
         assert_eq!(
             r.calls.steps.load(Ordering::Relaxed),
@@ -36,7 +43,11 @@ fn f03_no_reference_advance_or_law_step_without_a_fresh_frame() {
         assert_eq!(out.sensor_sequence, repeat.header.sequence, "cycle {i}");
         assert_eq!(
             (out.tau, out.flags, out.q),
-            ((r.q0 - q) * stop_rig::K, ipc_types::command_flags::ENABLE, q),
+            (
+                (r.q0 - q) * stop_rig::K,
+                ipc_types::command_flags::ENABLE,
+                q
+            ),
             "cycle {i}: not the last command repeated"
         );
     }

@@ -23,7 +23,11 @@ fn run(every: u64, n: u64) -> (Option<u64>, EventLog) {
     let mut ev = EventLog::with_capacity(64);
     for seq in 1..=n {
         w.observe_sequence(seq);
-        let v = w.check(Some(&frame(seq, seq % every != 0)), seq * 1_000_000, &mut ev);
+        let v = w.check(
+            Some(&frame(seq, seq % every != 0)),
+            seq * 1_000_000,
+            &mut ev,
+        );
         if v == SensorVerdict::Fault {
             return (Some(seq), ev);
         }

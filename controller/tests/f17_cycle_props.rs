@@ -70,7 +70,11 @@ fn rig() -> Rig {
 
 /// The frame of `input`, or `None`; and whether it is a valid frame newer than any before
 /// (the only kind the cycle may use), by the test's own account.
-fn frame_of(r: &mut Rig, input: Input, last: &mut Option<SensorFrame>) -> (Option<SensorFrame>, bool) {
+fn frame_of(
+    r: &mut Rig,
+    input: Input,
+    last: &mut Option<SensorFrame>,
+) -> (Option<SensorFrame>, bool) {
     let q0 = r.q0;
     let f = match input {
         Input::Fresh(d) => Some(r.next_frame(q0 + Vec2::new(d, -d))),

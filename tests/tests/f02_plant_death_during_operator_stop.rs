@@ -13,8 +13,11 @@ fn f02_plant_killed_during_an_operator_stop_hold_brakes_at_once() {
     let scenario = default_scenario_with_arm(&dir, "f02-opstop-kill");
     let text = std::fs::read_to_string(&scenario).unwrap();
     // A hold long enough (3 s) that a blind hold and an at-once brake cannot be confused.
-    let text = tolerant_of_host_stalls(&text, false)
-        .replacen("[safety]\n", "[safety]\nhold_before_brake_s = 3.0\n", 1);
+    let text = tolerant_of_host_stalls(&text, false).replacen(
+        "[safety]\n",
+        "[safety]\nhold_before_brake_s = 3.0\n",
+        1,
+    );
     std::fs::write(&scenario, text).unwrap();
     let run_dir = dir.join("run");
     let child = Command::new(bin("armloop"))
