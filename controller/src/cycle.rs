@@ -1,13 +1,15 @@
 //! One controller cycle as plain logic: sensor frame in, command out. The daemon's loop and
 //! the offline simulator both run exactly this; it allocates nothing. The cycle holds the law
 //! as a [`ControlLaw`] built at start and knows none by name: the law's demand, its stop
-//! policy and whether it watches the handle are the law's declarations.
+//! policy and whether it watches the handle are the law's declarations. Only fresh frames
+//! move the reference and step the law; the controlled stop after a fault is closed-loop on
+//! them and brakes as soon as the sensor watchdog stops trusting them.
 
 use crate::actuator::Actuator;
 use crate::deadline::DeadlinePolicy;
 use crate::laws::{Command, ControlLaw, Demand, LawContext, LawError, Measurement, StopPolicy};
 use crate::limits::Limits;
-use crate::safety::{SensorVerdict, SensorWatchdog};
+use crate::safety::{SensorVerdict, SensorWatchdog, MAX_SAMPLE_AGE_PERIODS};
 use crate::trajectory::Reference;
 use crate::trajectory::Trajectory;
 use crate::velocity::VelocityEstimator;
@@ -37,6 +39,12 @@ pub struct ControllerCycle {
     hold_before_brake_s: f64,
     tau_max: Option<[f64; 2]>,
     fault_hold: Option<(f64, Vec2)>,
+    /// The last command decided on a fresh frame while running (repeated without one).
+    last_out: Option<CycleOutput>,
+    /// The last hold command of the controlled stop (repeated without a fresh frame).
+    last_hold: Option<CycleOutput>,
+    /// The first fault latched (the report's).
+    first_fault: Option<Fault>,
     last: Option<SensorFrame>,
     last_used_sequence: u64,
     /// The tip reference of the last command (telemetry when a law without a time
@@ -60,18 +68,26 @@ impl ControllerCycle {
         if law.watches_handle() {
             watchdog.handle = None;
         }
+        let period_ns = s.timing.period_ns();
+        let mut checks = Watchdog::new(&watchdog);
+        checks
+            .sensor_mut()
+            .limit_sample_age(MAX_SAMPLE_AGE_PERIODS.saturating_mul(period_ns));
         Self {
             law,
             trajectory: s.trajectory.as_ref().and_then(Trajectory::from_config),
             actuator: Actuator::new(&s.controller.actuator),
             estimator: VelocityEstimator::new(&s.controller.velocity),
-            watchdog: Watchdog::new(&watchdog),
-            period_s: s.timing.period_ns() as f64 * 1e-9,
+            watchdog: checks,
+            period_s: period_ns as f64 * 1e-9,
             ref_time_s: 0.0,
             last_t_s: None,
             hold_before_brake_s: s.safety.hold_before_brake_s,
             tau_max: s.safety.limits.tau_max,
             fault_hold: None,
+            last_out: None,
+            last_hold: None,
+            first_fault: None,
             arm: Arm::new(&s.arm),
             last: None,
             last_used_sequence: 0,
@@ -115,9 +131,11 @@ impl ControllerCycle {
         self.watchdog.sensor_mut().observe_sequence(sequence);
     }
 
-    /// The plant process died: latch the fault now (takes effect from this cycle on).
+    /// The plant process died: latch the fault now (takes effect from this cycle on, a hold
+    /// included: the brake).
     pub fn peer_died(&mut self, now_ns: u64, events: &mut EventLog) {
         self.watchdog.sensor_mut().peer_died(now_ns, events);
+        self.note_fault();
     }
 
     /// An explicit re-arm is under way: tolerate the plant's latched brake for `frames` frames.
@@ -127,13 +145,15 @@ impl ControllerCycle {
 
     /// The operator pressed stop: latch `operator_stop` (a controlled stop, then the brake).
     pub fn operator_stop(&mut self, now_ns: u64, events: &mut EventLog) {
-        self.watchdog.sensor_mut().operator_stop(now_ns, events);
+        self.watchdog.operator_stop(now_ns, events);
+        self.note_fault();
     }
 
     /// Takes this cycle's deadline outcome (`skipped` releases before it, `missed` its own
     /// deadline); too many latch `deadline_fault` from the next cycle on.
     pub fn on_deadline(&mut self, skipped: u64, missed: bool, now_ns: u64, events: &mut EventLog) {
         self.watchdog.on_deadline(skipped, missed, now_ns, events);
+        self.note_fault();
     }
 
     /// The sensor watchdog (counts, fault).
@@ -146,9 +166,11 @@ impl ControllerCycle {
         self.ref_time_s
     }
 
-    /// The latched fault, if any.
+    /// The latched fault, if any: the first one latched.
     pub fn latched(&self) -> Option<Fault> {
-        self.law_fault.or(self.watchdog.fault())
+        self.first_fault
+            .or(self.law_fault)
+            .or(self.watchdog.fault())
     }
 
     /// The latched fault's report name, if any ([`Fault::as_str`]).
@@ -157,6 +179,15 @@ impl ControllerCycle {
     }
 
     /// Runs one cycle at scenario time `t_s` with the newest frame received (if any).
+    ///
+    /// Only a fresh frame (new, valid, recently sampled: [`SensorVerdict::Fresh`]) moves
+    /// anything: it advances the reference (while the watchdog lets the arm run) and steps the
+    /// law or its hold. A cycle without one (nothing arrived, the same frame again, an invalid
+    /// or an old one) repeats the last command unchanged, marked not fresh: the drive would
+    /// apply that command until the next one anyway (zero-order hold), so repeating it adds no
+    /// motion of its own, and neither the reference nor the law's integrators move on data
+    /// that did not change. How long that may last is the stale rule's business (then the
+    /// brake); before any command, and after a brake, it is the brake.
     pub fn step(
         &mut self,
         t_s: f64,
@@ -167,54 +198,88 @@ impl ControllerCycle {
         let (verdict, permission) =
             self.watchdog
                 .before_law(frame, self.last.as_ref(), now_ns, events);
-        let mut fresh = false;
-        if verdict == SensorVerdict::Fresh {
-            if let Some(f) = frame {
-                let q = Vec2::new(f.q[0], f.q[1]);
-                let measured = f
-                    .has(sensor_status::HAS_VELOCITY)
-                    .then(|| Vec2::new(f.dq[0], f.dq[1]));
-                let periods = if self.last_used_sequence == 0 {
-                    1
-                } else {
-                    f.header.sequence - self.last_used_sequence
-                };
-                self.estimator
-                    .step(q, measured, periods as f64 * self.period_s);
-                self.last_used_sequence = f.header.sequence;
-                self.last = Some(*f);
-                fresh = true;
+        let fresh = match frame {
+            Some(f) if verdict == SensorVerdict::Fresh => {
+                self.take_fresh(f);
+                true
             }
-        }
-        // The reference advances only while the arm may move; on hold it rests where it is.
+            _ => false,
+        };
         let dt = self
             .last_t_s
             .map(|last| (t_s - last).max(0.0))
             .unwrap_or(0.0);
         self.last_t_s = Some(t_s);
-        if permission == Permission::Run {
+        // The reference advances only while the arm may move, on a fresh frame; on hold it
+        // rests where it is.
+        if permission == Permission::Run && fresh && self.law_fault.is_none() {
             self.ref_time_s += dt;
         }
-        let reference = self.trajectory.as_mut().map(|t| {
-            let r = t.sample(self.ref_time_s);
+        let out = self.decide(t_s, now_ns, permission, fresh, events);
+        self.note_fault();
+        out
+    }
+
+    /// Takes fresh frame `f`: the velocity estimate and the frame used from now on.
+    fn take_fresh(&mut self, f: &SensorFrame) {
+        let q = Vec2::new(f.q[0], f.q[1]);
+        let measured = f
+            .has(sensor_status::HAS_VELOCITY)
+            .then(|| Vec2::new(f.dq[0], f.dq[1]));
+        let periods = if self.last_used_sequence == 0 {
+            1
+        } else {
+            f.header.sequence - self.last_used_sequence
+        };
+        self.estimator
+            .step(q, measured, periods as f64 * self.period_s);
+        self.last_used_sequence = f.header.sequence;
+        self.last = Some(*f);
+    }
+
+    /// The reference now (at rest while the handle holds).
+    fn reference_now(&mut self, permission: Permission) -> Option<Reference> {
+        let t = self.ref_time_s;
+        self.trajectory.as_mut().map(|tr| {
+            let r = tr.sample(t);
             if permission == Permission::Hold {
                 at_rest(r)
             } else {
                 r
             }
-        });
+        })
+    }
+
+    /// What this cycle commands, given the watchdog's `permission` and whether the frame was
+    /// `fresh`.
+    fn decide(
+        &mut self,
+        t_s: f64,
+        now_ns: u64,
+        permission: Permission,
+        fresh: bool,
+        events: &mut EventLog,
+    ) -> CycleOutput {
         let Some(used) = self.last else {
+            let reference = self.reference_now(permission);
             let x_ref = self.x_ref_of(reference.as_ref());
             return self.braking(Vec2::zeros(), x_ref, None, fresh);
         };
         let q = Vec2::new(used.q[0], used.q[1]);
-        if verdict == SensorVerdict::Fault
-            || permission == Permission::Brake
-            || self.law_fault.is_some()
-        {
+        // A fault of the sensors: brake at once.
+        if permission == Permission::Brake {
+            let reference = self.reference_now(permission);
             let x_ref = self.x_ref_of(reference.as_ref());
-            return self.safe_stop(t_s, q, x_ref, &used, fresh, events, now_ns);
+            return self.braking(q, x_ref, Some(&used), fresh);
         }
+        // Any other latched fault, the law's own included: the controlled stop.
+        if permission == Permission::Stop || self.law_fault.is_some() {
+            return self.safe_stop(t_s, q, &used, fresh, events, now_ns);
+        }
+        if !fresh {
+            return self.repeat(self.last_out, q, &used);
+        }
+        let reference = self.reference_now(permission);
         let m = Measurement::decode(&used, t_s, self.estimator.estimate());
         let result = {
             let mut ctx = LawContext::new(now_ns, events);
@@ -233,31 +298,34 @@ impl ControllerCycle {
                 };
                 if self.watchdog.after_law(permission, &check, now_ns, events) == Permission::Brake
                 {
-                    return self.safe_stop(t_s, q, cmd.x_ref, &used, fresh, events, now_ns);
+                    // A limit latched on this very command: the controlled stop starts now,
+                    // on this frame, instead of the command that broke the limit.
+                    return self.safe_stop(t_s, q, &used, fresh, events, now_ns);
                 }
-                self.commanded(&cmd, &m, x, &used, fresh)
+                let out = self.commanded(&cmd, &m, x, &used, fresh);
+                self.last_out = Some(out);
+                out
             }
             Err(e) => {
                 let (fault, reason) = match e {
                     LawError::Unreachable(_) => (
                         Fault::ReferenceUnreachable,
-                        "the reference left the workspace (IK failed); braking",
+                        "the reference left the workspace (IK failed); stopping",
                     ),
                     LawError::PathUnreachable(_) => (
                         Fault::ReferenceUnreachable,
-                        "the law's own path left the workspace (IK failed); braking",
+                        "the law's own path left the workspace (IK failed); stopping",
                     ),
                     LawError::NoReference => (
                         Fault::ReferenceUnreachable,
-                        "the law tracks a time reference and the scenario has none; braking",
+                        "the law tracks a time reference and the scenario has none; stopping",
                     ),
                     LawError::Singular { .. } => (
                         Fault::SingularPose,
-                        "a Cartesian law reached a singular pose (q2 = 0 or pi: no M_x); braking",
+                        "a Cartesian law reached a singular pose (q2 = 0 or pi: no M_x); stopping",
                     ),
                 };
                 self.law_fault = Some(fault);
-                let x_ref = self.x_ref_of(reference.as_ref());
                 events.push(Event {
                     t_ns: now_ns,
                     source: armloop_rt::EventSource::Controller,
@@ -265,8 +333,30 @@ impl ControllerCycle {
                     reason,
                     value: t_s,
                 });
-                self.braking(q, x_ref, Some(&used), fresh)
+                // The sensors are fine: hold where the arm is (the hold needs no IK), then
+                // brake; a hold the law cannot give either brakes at once.
+                self.safe_stop(t_s, q, &used, fresh, events, now_ns)
             }
+        }
+    }
+
+    /// The output of a cycle without a fresh frame: `last` (the last command decided on a
+    /// fresh frame) again, marked not fresh; the brake if there is none.
+    fn repeat(&self, last: Option<CycleOutput>, q: Vec2, used: &SensorFrame) -> CycleOutput {
+        match last {
+            Some(out) => CycleOutput {
+                fresh: false,
+                ..out
+            },
+            None => self.braking(q, self.last_x_ref, Some(used), false),
+        }
+    }
+
+    /// Records the first fault latched, for the report (the watchdog orders the faults
+    /// latched by what they mean for the stop, not by when).
+    fn note_fault(&mut self) {
+        if self.first_fault.is_none() {
+            self.first_fault = self.law_fault.or(self.watchdog.fault());
         }
     }
 
@@ -298,25 +388,29 @@ impl ControllerCycle {
         }
     }
 
-    /// After a latched fault: by the law's stop policy, hold where the arm was for
-    /// `hold_before_brake_s` if the sensors are still trustworthy (joint torques clamped to
-    /// the limits), then brake; or brake at once.
-    #[allow(clippy::too_many_arguments)]
+    /// After a latched fault that leaves the sensors trustworthy (the sensors' own brake
+    /// before this is called): by the law's stop policy, hold where the arm was when the stop
+    /// began, for `hold_before_brake_s`, then brake; or brake at once. The hold is closed-loop:
+    /// the law's `hold_at` on each fresh frame (joint torques clamped to the limits); a cycle
+    /// without a fresh frame repeats the last hold command (its first, with none yet, holds on
+    /// the frame the stop began with, where the hold's error is zero).
     fn safe_stop(
         &mut self,
         t_s: f64,
         q: Vec2,
-        x_ref: Vec2,
         used: &SensorFrame,
         fresh: bool,
         events: &mut EventLog,
         now_ns: u64,
     ) -> CycleOutput {
-        let sensor_fault = self.latched().is_none_or(Fault::sensors_untrustworthy);
         let (since, q_hold) = *self.fault_hold.get_or_insert((t_s, q));
+        let x_hold = self.arm.forward(q_hold);
         let brake_at_once = self.law.stop_policy() == StopPolicy::BrakeAtOnce;
-        if sensor_fault || brake_at_once || t_s - since >= self.hold_before_brake_s {
-            return self.braking(q, x_ref, Some(used), fresh);
+        if brake_at_once || t_s - since >= self.hold_before_brake_s {
+            return self.braking(q, x_hold, Some(used), fresh);
+        }
+        if !fresh && self.last_hold.is_some() {
+            return self.repeat(self.last_hold, q, used);
         }
         let m = Measurement::decode(used, t_s, self.estimator.estimate());
         let result = {
@@ -324,7 +418,7 @@ impl ControllerCycle {
             self.law.hold_at(&m, q_hold, self.period_s, &mut ctx)
         };
         let Ok(cmd) = result else {
-            return self.braking(q, x_ref, Some(used), fresh);
+            return self.braking(q, x_hold, Some(used), fresh);
         };
         let held = Command {
             demand: match cmd.demand {
@@ -340,16 +434,18 @@ impl ControllerCycle {
             },
             pointer: Vec2::zeros(),
             q_ref: q_hold,
-            x_ref: self.arm.forward(q_hold),
+            x_ref: x_hold,
         };
         let finite = match held.demand {
             Demand::JointTorque(tau) => tau.iter().all(|v| v.is_finite()),
             Demand::MotorTorque(motor) => motor.iter().all(|v| v.is_finite()),
         };
         if !finite {
-            return self.braking(q, x_ref, Some(used), fresh);
+            return self.braking(q, x_hold, Some(used), fresh);
         }
-        self.commanded(&held, &m, self.arm.forward(q), used, fresh)
+        let out = self.commanded(&held, &m, self.arm.forward(q), used, fresh);
+        self.last_hold = Some(out);
+        out
     }
 
     fn braking(

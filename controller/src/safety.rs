@@ -1,16 +1,40 @@
-//! The controller-side watchdog every law passes through: stale, missing and invalid sensor
-//! frames. A fault latches: the cycle commands a brake until the process is restarted.
-//! (Issue 5 extends this with the dead-man's handle, force, deadline and limit checks.)
+//! The controller-side watchdog of the sensor channel every law passes through: stale,
+//! missing, old and invalid sensor frames, a plant-side brake, the plant's death. It judges
+//! every cycle's frame whatever else is latched (an operator stop, a limit, a deadline), so
+//! that a hold before the brake runs on validated frames and brakes the moment they stop
+//! being trustworthy. Its own faults latch: the cycle brakes until the process is restarted.
 
 use armloop_rt::{Event, EventLog, EventSource, Fault};
 use ipc_types::{sensor_status, SensorFrame};
+
+/// The oldest a sample may be, in loop periods, when the cycle reads it, and still be fresh
+/// (set by the cycle from its period, [`SensorWatchdog::limit_sample_age`]). ASSUMPTION, no
+/// paper gives it: on the nominal schedule a sample is read within one period of being taken
+/// (the controller's phase) and its command applied at the next plant tick, so the laws are
+/// tuned for a loop delay of up to two periods; four periods of age allow three periods of
+/// scheduling jitter on top of that, and a sample older than that comes from a stalled path
+/// (a relay buffering, a frozen sensor re-numbered) whose data no longer closes the loop the
+/// law was tuned for. Such a frame is counted ([`SensorWatchdog::old_samples`]) and not used;
+/// persisting, it is stale by the stale rule.
+pub const MAX_SAMPLE_AGE_PERIODS: u64 = 4;
+
+/// The sliding window of invalid frames: the last this many frames judged.
+pub const INVALID_WINDOW_FRAMES: u32 = 64;
+
+/// Invalid frames in the window that latch `invalid_frame`, unless the in-a-row limit is
+/// larger (then that, up to the whole window). ASSUMPTION, no paper gives it: 8 in 64 is an
+/// eighth of the data gone, interleaved with valid frames that reset the in-a-row count; one
+/// corrupt frame is a glitch the law rides out (it repeats its last command for a period),
+/// a channel that keeps dropping one frame in eight is broken, and a healthy one shows none.
+pub const INVALID_IN_WINDOW: u32 = 8;
 
 /// What the watchdog found this cycle.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum SensorVerdict {
     /// A new valid frame: use it.
     Fresh,
-    /// No new frame this cycle, still within tolerance: hold the last one.
+    /// No new frame this cycle (nothing arrived, the same frame again, an invalid or an old
+    /// one), still within tolerance: the cycle does not step the law on it.
     Held,
     /// Latched fault: brake.
     Fault,
@@ -21,17 +45,25 @@ pub enum SensorVerdict {
 pub struct SensorWatchdog {
     stale_limit_cycles: u32,
     invalid_limit: u32,
+    invalid_window_limit: u32,
+    max_sample_age_ns: u64,
     last_sequence: u64,
+    last_sample_ns: u64,
     last_observed: u64,
     gap_to_report: u64,
     rearm_grace: u32,
     cycles_without_new: u32,
     invalid_in_a_row: u32,
+    /// One bit per frame judged, newest in bit 0: set if it was invalid.
+    invalid_history: u64,
     fault: Option<Fault>,
     /// Frames missing from the sequence (see [`SensorWatchdog::observe_sequence`]).
     pub frames_lost: u64,
     /// Frames rejected by validation.
     pub invalid_frames: u64,
+    /// Frames with a new sequence number whose sample was too old, or not after the last
+    /// frame used ([`MAX_SAMPLE_AGE_PERIODS`]): not used.
+    pub old_samples: u64,
     /// Cycles that ran on a held (not new) frame.
     pub held_cycles: u64,
 }
@@ -39,37 +71,52 @@ pub struct SensorWatchdog {
 const SOURCE: EventSource = EventSource::Controller;
 
 impl SensorWatchdog {
-    /// Faults after `stale_limit_cycles` cycles without a new sequence number, or after
-    /// `invalid_limit` invalid frames in a row.
+    /// Faults after `stale_limit_cycles` cycles without a new frame, or after
+    /// `invalid_limit` invalid frames in a row or too many in the window
+    /// ([`INVALID_IN_WINDOW`]). Sample age is not checked until
+    /// [`SensorWatchdog::limit_sample_age`] sets the bound.
     pub fn new(stale_limit_cycles: u32, invalid_limit: u32) -> Self {
+        let invalid_limit = invalid_limit.max(1);
         Self {
             stale_limit_cycles: stale_limit_cycles.max(1),
-            invalid_limit: invalid_limit.max(1),
+            invalid_limit,
+            invalid_window_limit: invalid_limit.clamp(INVALID_IN_WINDOW, INVALID_WINDOW_FRAMES),
+            max_sample_age_ns: u64::MAX,
             last_sequence: 0,
+            last_sample_ns: 0,
             last_observed: 0,
             gap_to_report: 0,
             rearm_grace: 0,
             cycles_without_new: 0,
             invalid_in_a_row: 0,
+            invalid_history: 0,
             fault: None,
             frames_lost: 0,
             invalid_frames: 0,
+            old_samples: 0,
             held_cycles: 0,
         }
     }
 
-    /// The latched fault, if any.
+    /// A frame whose sample is older than `max_age_ns` when judged is not fresh (the cycle
+    /// sets [`MAX_SAMPLE_AGE_PERIODS`] of its period).
+    pub fn limit_sample_age(&mut self, max_age_ns: u64) {
+        self.max_sample_age_ns = max_age_ns;
+    }
+
+    /// The latched fault, if any (only faults of the sensor channel latch here).
     pub fn fault(&self) -> Option<Fault> {
         self.fault
     }
 
     /// Counts sequence gaps over every frame received (also those superseded by a newer one in
-    /// the same cycle, which are not lost). Call for each frame in arrival order.
+    /// the same cycle, which are not lost). Call for each frame in arrival order. A forged
+    /// `u64::MAX` is a gap like any other and leaves nothing newer (saturating arithmetic).
     pub fn observe_sequence(&mut self, sequence: u64) {
-        if self.last_observed != 0 && sequence > self.last_observed + 1 {
+        if self.last_observed != 0 && sequence > self.last_observed.saturating_add(1) {
             let lost = sequence - self.last_observed - 1;
-            self.frames_lost += lost;
-            self.gap_to_report += lost;
+            self.frames_lost = self.frames_lost.saturating_add(lost);
+            self.gap_to_report = self.gap_to_report.saturating_add(lost);
         }
         if sequence > self.last_observed {
             self.last_observed = sequence;
@@ -102,7 +149,7 @@ impl SensorWatchdog {
     }
 
     /// The plant process is gone (seen by [`armloop_rt::PeerWatch`]): latch `sensor_stale` now
-    /// instead of waiting for the stale-frame limit.
+    /// instead of waiting for the stale-frame limit, whatever else is latched.
     pub fn peer_died(&mut self, now_ns: u64, events: &mut EventLog) {
         self.latch(
             Fault::SensorStale,
@@ -119,19 +166,20 @@ impl SensorWatchdog {
         self.rearm_grace = frames;
     }
 
-    /// The operator's stop: latched like any fault, but the sensors stay trustworthy, so the
-    /// cycle holds before it brakes.
-    pub fn operator_stop(&mut self, now_ns: u64, events: &mut EventLog) {
-        self.latch(
-            Fault::OperatorStop,
-            "the operator stopped the arm (SIGUSR1)",
-            0.0,
-            now_ns,
-            events,
-        );
+    /// Notes whether the frame just judged was invalid; returns the invalid frames among the
+    /// last [`INVALID_WINDOW_FRAMES`] judged.
+    fn invalid_in_window(&mut self, invalid: bool) -> u32 {
+        self.invalid_history = (self.invalid_history << 1) | u64::from(invalid);
+        let window = if INVALID_WINDOW_FRAMES >= 64 {
+            u64::MAX
+        } else {
+            (1u64 << INVALID_WINDOW_FRAMES) - 1
+        };
+        (self.invalid_history & window).count_ones()
     }
 
-    /// Judges this cycle's newest received frame (`None`: nothing new arrived).
+    /// Judges this cycle's newest received frame (`None`: nothing new arrived) at `now_ns`
+    /// (the clock the frames' sample times are on).
     pub fn check(
         &mut self,
         frame: Option<&SensorFrame>,
@@ -157,24 +205,35 @@ impl SensorWatchdog {
         }
         let mut verdict = SensorVerdict::Held;
         if let Some(f) = frame {
-            match f.validate() {
-                Err(_) => {
-                    self.invalid_frames += 1;
-                    self.invalid_in_a_row += 1;
-                    if self.invalid_in_a_row >= self.invalid_limit {
-                        self.latch(
-                            Fault::InvalidFrame,
-                            "invalid sensor frames in a row reached the limit",
-                            f64::from(self.invalid_in_a_row),
-                            now_ns,
-                            events,
-                        );
-                        return SensorVerdict::Fault;
-                    }
-                }
-                Ok(()) if f.header.sequence > self.last_sequence => {
-                    self.invalid_in_a_row = 0;
-                    self.last_sequence = f.header.sequence;
+            let valid = f.validate().is_ok();
+            if !valid {
+                self.invalid_frames += 1;
+                self.invalid_in_a_row += 1;
+            }
+            let in_window = self.invalid_in_window(!valid);
+            if in_window >= self.invalid_window_limit || self.invalid_in_a_row >= self.invalid_limit
+            {
+                self.latch(
+                    Fault::InvalidFrame,
+                    "invalid sensor frames reached the limit (in a row, or in the window)",
+                    f64::from(in_window.max(self.invalid_in_a_row)),
+                    now_ns,
+                    events,
+                );
+                return SensorVerdict::Fault;
+            }
+            if valid && f.header.sequence > self.last_sequence {
+                self.invalid_in_a_row = 0;
+                self.last_sequence = f.header.sequence;
+                // A new number is not a new sample: a sample taken too long ago, or not after
+                // the last one used (a stuck sensor re-numbered), is not fresh data.
+                let age_ns = now_ns.saturating_sub(f.header.sample_time_ns);
+                if age_ns > self.max_sample_age_ns
+                    || (self.last_sample_ns != 0 && f.header.sample_time_ns <= self.last_sample_ns)
+                {
+                    self.old_samples += 1;
+                } else {
+                    self.last_sample_ns = f.header.sample_time_ns;
                     self.cycles_without_new = 0;
                     verdict = SensorVerdict::Fresh;
                     // The drive latched a brake of its own (our commands went stale or were
@@ -198,7 +257,6 @@ impl SensorWatchdog {
                         return SensorVerdict::Fault;
                     }
                 }
-                Ok(()) => {}
             }
         }
         if verdict == SensorVerdict::Held {
@@ -226,6 +284,7 @@ mod tests {
     fn frame(seq: u64) -> SensorFrame {
         let mut f = SensorFrame::zeroed();
         f.header.sequence = seq;
+        f.header.sample_time_ns = seq;
         f
     }
 

@@ -1,7 +1,8 @@
 //! The safety watchdog every control law passes through: it combines the sensor watchdog
-//! (stale, missing, invalid frames, a plant-side brake, the plant's death), deadline
-//! compliance, scenario limits and the dead-man's handle, and tells the cycle whether it may
-//! move (`Run`), must hold where it is (`Hold`), or must brake (`Brake`, latched).
+//! (stale, missing, old, invalid frames, a plant-side brake, the plant's death), deadline
+//! compliance, scenario limits, the operator's stop and the dead-man's handle, and tells the
+//! cycle whether it may move (`Run`), must hold where it is (`Hold`), must make its controlled
+//! stop (`Stop`, latched) or must brake (`Brake`, latched).
 
 use crate::deadline::{DeadlinePolicy, DeadlineWatch};
 use crate::laws::Demand;
@@ -38,7 +39,12 @@ pub enum Permission {
     Run,
     /// No motion: freeze the reference where it is (desired velocity zero) and hold.
     Hold,
-    /// Latched fault: brake (zero torque, BRAKE flag) until the process is re-armed.
+    /// A fault that leaves the sensors trustworthy is latched (an operator stop, a limit, a
+    /// deadline budget): the controlled stop, i.e. the law's hold on the fresh frames the
+    /// sensor watchdog still validates, then the brake. Never `Run` or `Hold` again.
+    Stop,
+    /// Latched fault of the sensors: brake (zero torque, BRAKE flag) at once, until the
+    /// process is re-armed.
     Brake,
 }
 
@@ -68,6 +74,9 @@ pub struct LawCheck {
 #[derive(Debug, Clone)]
 pub struct Watchdog {
     sensor: SensorWatchdog,
+    /// The operator's stop, latched here and not in the sensor watchdog, which must go on
+    /// judging frames during the hold it starts.
+    operator_stop: bool,
     deadline: DeadlineWatch,
     limits: LimitWatch,
     handle: Option<HandleLimits>,
@@ -81,6 +90,7 @@ impl Watchdog {
     pub fn new(c: &WatchdogConfig) -> Self {
         Self {
             sensor: SensorWatchdog::new(c.sensor_stale_cycles, c.invalid_frame_limit),
+            operator_stop: false,
             deadline: DeadlineWatch::new(c.deadline),
             limits: LimitWatch::new(c.limits),
             handle: c.handle,
@@ -98,7 +108,23 @@ impl Watchdog {
         &mut self.sensor
     }
 
-    /// The latched fault, if any.
+    /// The operator's stop: latched like any fault, but the sensors stay trustworthy, so the
+    /// cycle makes its controlled stop ([`Permission::Stop`]) on the frames they still give.
+    pub fn operator_stop(&mut self, now_ns: u64, events: &mut EventLog) {
+        if !self.operator_stop {
+            self.operator_stop = true;
+            events.push(Event {
+                t_ns: now_ns,
+                source: SOURCE,
+                kind: Fault::OperatorStop.into(),
+                reason: "the operator stopped the arm (SIGUSR1)",
+                value: 0.0,
+            });
+        }
+    }
+
+    /// A latched fault, if any: the sensors' first (they decide between the hold and the
+    /// brake), then the deadline, the limits, the operator's stop.
     pub fn fault(&self) -> Option<Fault> {
         self.sensor
             .fault()
@@ -108,6 +134,7 @@ impl Watchdog {
                 None
             })
             .or(self.limits.fault().map(|_| Fault::LimitExceeded))
+            .or(self.operator_stop.then_some(Fault::OperatorStop))
     }
 
     /// Takes the deadline outcome of the previous cycle (`skipped` releases before this one).
@@ -158,7 +185,10 @@ impl Watchdog {
         state == HandleState::Ok
     }
 
-    /// Judges the newest frame (`None`: nothing new) before the law runs.
+    /// Judges the newest frame (`None`: nothing new) before the law runs. The sensor
+    /// watchdog judges every cycle, a latched fault or not: a fault of its own brakes
+    /// (`Brake`); any other latched fault makes the controlled stop (`Stop`) on the frames it
+    /// still accepts as fresh.
     pub fn before_law(
         &mut self,
         frame: Option<&SensorFrame>,
@@ -167,8 +197,11 @@ impl Watchdog {
         events: &mut EventLog,
     ) -> (SensorVerdict, Permission) {
         let verdict = self.sensor.check(frame, now_ns, events);
-        if verdict == SensorVerdict::Fault || self.fault().is_some() {
+        if verdict == SensorVerdict::Fault {
             return (SensorVerdict::Fault, Permission::Brake);
+        }
+        if self.fault().is_some() {
+            return (verdict, Permission::Stop);
         }
         let Some(f) = (if verdict == SensorVerdict::Fresh {
             frame

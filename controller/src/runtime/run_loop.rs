@@ -72,8 +72,9 @@ pub(crate) fn run_loop(
                 newest = Some(f);
             }
             let read_ns = d.clock.now_ns();
-            // A plant that ends because we are both being stopped is not a fault.
-            if d.peer.is_dead() && cycle.fault().is_none() && !stop.is_raised() {
+            // A plant that ends because we are both being stopped is not a fault. A plant that
+            // dies during a hold (after any other fault) is: the hold brakes at once.
+            if d.peer.is_dead() && !stop.is_raised() {
                 cycle.peer_died(read_ns, &mut d.events);
             }
             if d.operator_stop.load(std::sync::atomic::Ordering::Relaxed) && cycle.fault().is_none()
