@@ -1,7 +1,7 @@
 //! A control law defined here, outside the law modules, runs through the real
 //! `ControllerCycle`; the safe stop follows the stop policy the law declares: hold-then-brake
 //! holds (through the law's `hold_at`) for `hold_before_brake_s`, then brakes;
-//! brake-at-once brakes on the first faulted cycle.
+//! brake-at-once brakes on the first faulted cycle. A law that errs makes the same stop.
 
 use arm_model::Vec2;
 use armloop_rt::EventLog;
@@ -146,4 +146,77 @@ fn brake_at_once_brakes_on_the_first_faulted_cycle() {
     assert!(after
         .iter()
         .all(|o| o.flags & command_flags::BRAKE != 0 && o.tau == Vec2::zeros()));
+}
+
+/// A law whose reference leaves the workspace at cycle 100: from then on it cannot step.
+#[derive(Debug)]
+struct FailsAt {
+    at: u64,
+    steps: u64,
+}
+
+impl ControlLaw for FailsAt {
+    fn name(&self) -> &'static str {
+        "test_fails_at"
+    }
+
+    fn tracks_reference(&self) -> bool {
+        false
+    }
+
+    fn step(
+        &mut self,
+        m: &Measurement,
+        reference: Option<&Reference>,
+        _dt: f64,
+        _ctx: &mut LawContext<'_>,
+    ) -> Result<Command, LawError> {
+        self.steps += 1;
+        // The hold's joint reference (from hold_at's default) is always reachable.
+        let hold = matches!(reference, Some(Reference::Joint(_)));
+        if self.steps > self.at && !hold {
+            return Err(LawError::NoReference);
+        }
+        Ok(Command {
+            demand: Demand::JointTorque(Vec2::new(0.125, 0.0)),
+            pointer: Vec2::zeros(),
+            q_ref: m.q,
+            x_ref: Vec2::zeros(),
+        })
+    }
+
+    fn reset(&mut self) {
+        self.steps = 0;
+    }
+}
+
+#[test]
+fn a_law_error_makes_the_controlled_stop_hold_then_brake() {
+    let s = scenario();
+    let mut c = ControllerCycle::with_law(&s, Box::new(FailsAt { at: 100, steps: 0 }));
+    let mut ev = EventLog::with_capacity(64);
+    let period = s.timing.period_ns();
+    let mut frame = SensorFrame::zeroed();
+    frame.q = s.plant.initial_q;
+    let hold_cycles = (s.safety.hold_before_brake_s * 1e9 / period as f64).round() as usize;
+    let mut flags = Vec::new();
+    for k in 0..100 + hold_cycles as u64 + 20 {
+        frame.header.sequence = k + 1;
+        frame.header.sample_time_ns = 1_000_000_000 + k * period;
+        let now = frame.header.sample_time_ns + 1000;
+        let out = c.step(k as f64 * period as f64 * 1e-9, now, Some(&frame), &mut ev);
+        if k >= 100 {
+            flags.push(out.flags);
+        }
+    }
+    assert_eq!(c.fault(), Some("reference_unreachable"));
+    let held = flags
+        .iter()
+        .take_while(|f| **f == command_flags::ENABLE)
+        .count();
+    assert!(
+        held.abs_diff(hold_cycles) <= 1,
+        "held {held} cycles after the law failed, expected {hold_cycles}"
+    );
+    assert!(flags[held..].iter().all(|f| f & command_flags::BRAKE != 0));
 }
