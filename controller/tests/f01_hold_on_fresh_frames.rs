@@ -141,3 +141,15 @@ fn f01_hold_brakes_on_a_plant_side_brake() {
         });
     }
 }
+
+#[test]
+fn f01_hold_brakes_on_old_samples_by_the_stale_rule() {
+    // Added with the fix of finding 4 (sample age), so not part of the failing-before set.
+    for cause in Cause::ALL {
+        brakes_on(cause, "sensor_stale", 2, 1000, |r| {
+            let mut f = r.next_frame(r.q0);
+            f.header.sample_time_ns -= 50 * r.period_ns;
+            Some(f)
+        });
+    }
+}
