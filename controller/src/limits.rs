@@ -286,6 +286,31 @@ mod tests {
     }
 
     #[test]
+    fn f19_nan_in_q_dq_or_tracking_error_latches_limit_exceeded() {
+        // NaN compares false with every bound: each must still latch, with or without
+        // the matching limit set (a measurement that is no number cannot be judged safe).
+        let nan = f64::NAN;
+        for (with_limits, q, dq, e) in [
+            (true, Vec2::new(nan, 1.0), Vec2::zeros(), 0.0),
+            (true, Vec2::new(0.0, nan), Vec2::zeros(), 0.0),
+            (true, Vec2::new(0.0, 1.0), Vec2::new(nan, 0.0), 0.0),
+            (true, Vec2::new(0.0, 1.0), Vec2::new(0.0, nan), 0.0),
+            (true, Vec2::new(0.0, 1.0), Vec2::zeros(), nan),
+            (false, Vec2::new(nan, 1.0), Vec2::zeros(), 0.0),
+            (false, Vec2::new(0.0, 1.0), Vec2::new(0.0, nan), 0.0),
+            (false, Vec2::new(0.0, 1.0), Vec2::zeros(), nan),
+        ] {
+            let l = if with_limits { limits() } else { Limits::default() };
+            let (mut w, mut ev) = (LimitWatch::new(l), EventLog::with_capacity(4));
+            assert!(
+                w.check(q, dq, Vec2::zeros(), e, 1, &mut ev),
+                "NaN passed the limit checks (limits set: {with_limits}): q {q:?} dq {dq:?} e {e}"
+            );
+            assert_eq!(ev.events()[0].kind, "limit_exceeded");
+        }
+    }
+
+    #[test]
     fn absent_limits_are_not_checked() {
         let (mut w, mut ev) = (
             LimitWatch::new(Limits::default()),
