@@ -8,6 +8,9 @@ mod method2;
 mod method3;
 mod wob;
 
+#[cfg(test)]
+mod tests;
+
 pub use config::{CartesianForm, Method1Config, Method2Config, Method3Config, WobNominal};
 pub use method1::Method1;
 pub use method2::{CartesianCommand, Method2};
