@@ -1,5 +1,6 @@
 //! Scenario limits every law passes through: joint position, joint velocity, the demand and
-//! tip tracking error. The first violation latches `limit_exceeded` with its reason. The
+//! tip tracking error. The first violation latches `limit_exceeded` with its reason; a joint
+//! angle, velocity or tracking error that is not a finite number is always a violation. The
 //! demand is checked as the law made it: joint torques against `tau_max`; worm motor torques
 //! (000) must be finite, and their size is bounded by the law's own `max_motor_torque`
 //! (`tau_max` is a joint torque: it does not apply to a torque at the worm).
@@ -61,6 +62,29 @@ impl LimitWatch {
                 None
             }
         };
+        // A comparison with NaN is false either way, so `q < q_min` cannot catch it: a
+        // measurement or error that is no number is a violation whatever limits are set (the
+        // arm's state is unknown, so no limit can be judged kept).
+        for i in 0..2 {
+            if !q[i].is_finite() {
+                return Some((
+                    ["joint 1 angle not finite (rad)", "joint 2 angle not finite (rad)"][i],
+                    q[i],
+                ));
+            }
+            if !dq[i].is_finite() {
+                return Some((
+                    [
+                        "joint 1 velocity not finite (rad/s)",
+                        "joint 2 velocity not finite (rad/s)",
+                    ][i],
+                    dq[i],
+                ));
+            }
+        }
+        if !tracking_error_m.is_finite() {
+            return Some(("tracking error not finite (m)", tracking_error_m));
+        }
         for i in 0..2 {
             if let Some(min) = l.q_min {
                 if q[i] < min[i] {
