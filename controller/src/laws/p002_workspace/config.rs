@@ -110,12 +110,44 @@ impl Method2Config {
     }
 }
 
+/// The largest g_wob T (observer cut-off times the control period) the discrete workspace
+/// observer's loop tolerates.
+///
+/// Why (the discretization of `wob.rs`, in the HIL loop): the estimate is
+/// F_dis_hat_k = z_k − g M x'_k and F_ref_k = M a_k + F_dis_hat_k, so the filter input
+/// u = F_ref + g M x' = M a + z does not contain x' and the filter state z only integrates
+/// M a. What closes a loop through the observer is the term −g M x'_k in the command. The
+/// command computed from the sample at step k is applied from the plant's next tick (one
+/// period of delay, `controller_phase`, see `microbox-method3.toml`) and held for one period
+/// (ZOH), so on the nominal mass with the outer gains set to zero
+///   x'_{k+1} = x'_k + (T / M) F_{k−1},  F_k = −g M x'_k + const,
+/// whose characteristic polynomial is z^2 − z + g T. Its roots lie inside the unit circle
+/// iff 0 < g T < 1 (Jury: |a0| = g T < 1, p(1) = g T > 0, p(−1) = 2 + g T > 0); at g T = 1 they
+/// sit on it (|z|^2 = g T). The bound is the observer's alone: the outer PD, a filtered
+/// velocity estimate or a mismatched nominal mass only take margin away, so it is necessary,
+/// not sufficient. The test `the_observer_loop_bound_is_where_the_code_diverges` runs
+/// `WorkspaceObserver` itself in this loop just below and just above it.
+pub const WOB_MAX_G_TIMES_PERIOD: f64 = 1.0;
+
 impl Method3Config {
-    /// Checks the gains, the observer and the rotor inertia.
-    pub fn validate(&self, file: &str) -> Result<(), ScenarioError> {
+    /// Checks the gains, the observer (its cut-off against the control period `period_s`,
+    /// see [`WOB_MAX_G_TIMES_PERIOD`]) and the rotor inertia.
+    pub fn validate(&self, file: &str, period_s: f64) -> Result<(), ScenarioError> {
         positive(file, "law.kp", self.kp, "(1/s^2)")?;
         positive(file, "law.kd", self.kd, "(1/s)")?;
         positive(file, "law.g_wob", self.g_wob, "rad/s")?;
+        if self.g_wob * period_s >= WOB_MAX_G_TIMES_PERIOD {
+            return Err(scenarios::checks::invalid(
+                file,
+                "law.g_wob",
+                self.g_wob,
+                &format!(
+                    "must be below {:.1} rad/s = 1/T at the period T = {} s: the discrete workspace observer's loop (ZOH, one period of command delay) diverges for g_wob T >= 1 (derivation at WOB_MAX_G_TIMES_PERIOD, controller/src/laws/p002_workspace/config.rs)",
+                    WOB_MAX_G_TIMES_PERIOD / period_s,
+                    period_s
+                ),
+            ));
+        }
         positive(file, "law.nominal_mass", self.nominal_mass, "kg")?;
         all_non_negative(file, "law.rotor_inertia", &self.rotor_inertia, "kg m^2")
     }

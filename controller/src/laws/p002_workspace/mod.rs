@@ -53,7 +53,7 @@ pub fn method2(s: &Scenario, arm: &Arm, file: &str) -> Result<Box<dyn ControlLaw
 /// `law = "method3"` from the scenario's `[law]` table, on the nominal `arm`.
 pub fn method3(s: &Scenario, arm: &Arm, file: &str) -> Result<Box<dyn ControlLaw>, ScenarioError> {
     let m: Method3Config = s.law_settings(file)?;
-    m.validate(file)?;
+    m.validate(file, s.timing.period_ns() as f64 * 1e-9)?;
     let mut law = Method3::new(
         arm.clone(),
         m.kp,

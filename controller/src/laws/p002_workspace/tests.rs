@@ -29,3 +29,30 @@ fn f19_observer_bandwidth_beyond_the_discrete_bound_is_refused() {
     // The same g_wob is fine at a shorter period (the bound is a product with T).
     assert_eq!(build(1500.0, 500), Ok(()), "g_wob = 1500 rad/s at 0.5 ms");
 }
+
+/// The observer's own loop of `WOB_MAX_G_TIMES_PERIOD`'s derivation, run with the real
+/// `WorkspaceObserver`: a unit mass, the outer gains zero, the command of step k applied over
+/// step k + 1 (one period of delay, held). Returns |x'| after `steps` from x' = 1 m/s.
+fn observer_loop(g_times_t: f64, steps: usize) -> f64 {
+    use super::{WobNominal, WorkspaceObserver};
+    use arm_model::{Mat2, Vec2};
+    let t = 1e-3;
+    let mut wob = WorkspaceObserver::new(g_times_t / t, 1.0, WobNominal::ScalarMass);
+    let (mut v, mut applied) = (Vec2::new(1.0, 0.0), Vec2::zeros());
+    for _ in 0..steps {
+        let f_ref = wob.observe(v, &Mat2::identity(), t); // M a = 0: F_ref = F_dis_hat
+        wob.commit(f_ref, v, &Mat2::identity());
+        v += applied * t; // the plant applies the previous command over this period
+        applied = f_ref;
+    }
+    v.norm()
+}
+
+#[test]
+fn the_observer_loop_bound_is_where_the_code_diverges() {
+    use super::config::WOB_MAX_G_TIMES_PERIOD as B;
+    let below = observer_loop(0.95 * B, 2000);
+    let above = observer_loop(1.05 * B, 2000);
+    assert!(below < 1e-3, "g T = 0.95: |x'| = {below:e} should decay");
+    assert!(above > 1e3, "g T = 1.05: |x'| = {above:e} should grow");
+}
