@@ -56,16 +56,16 @@ impl ControllerCycle {
     /// The controller of scenario `s` running `law` (any [`ControlLaw`], e.g. one defined
     /// outside this crate); the scenario's `controller.law` is not looked at.
     pub fn with_law(s: &Scenario, law: Box<dyn ControlLaw>) -> Self {
-        let mut watchdog = watchdog_config(&s.safety, s.timing.period_ns());
-        if law.watches_handle() {
-            watchdog.handle = None;
-        }
+        // The watchdog holds on the handle for every law, from the one [safety.handle]; a law
+        // that holds on it by itself reports the handle's events, so the watchdog stays quiet.
+        let watchdog = watchdog_config(&s.safety, s.timing.period_ns());
+        let handle_events = !law.watches_handle();
         Self {
             law,
             trajectory: s.trajectory.as_ref().and_then(Trajectory::from_config),
             actuator: Actuator::new(&s.controller.actuator),
             estimator: VelocityEstimator::new(&s.controller.velocity),
-            watchdog: Watchdog::new(&watchdog),
+            watchdog: Watchdog::new(&watchdog).with_handle_events(handle_events),
             period_s: s.timing.period_ns() as f64 * 1e-9,
             ref_time_s: 0.0,
             last_t_s: None,
@@ -229,6 +229,7 @@ impl ControllerCycle {
                     q,
                     dq: m.dq,
                     demand: cmd.demand,
+                    x_ref: cmd.x_ref,
                     tracking_error_m: (cmd.x_ref - x).norm(),
                 };
                 if self.watchdog.after_law(permission, &check, now_ns, events) == Permission::Brake
@@ -396,6 +397,7 @@ pub fn watchdog_config(s: &scenarios::SafetyConfig, period_ns: u64) -> WatchdogC
             q_max: s.limits.q_max,
             dq_max: s.limits.dq_max,
             tau_max: s.limits.tau_max,
+            motor_torque_max: s.limits.motor_torque_max,
             tracking_error_max_m: s.limits.tracking_error_max_m,
         },
         handle: s.handle.map(|h| HandleLimits {

@@ -2,8 +2,8 @@
 //! tip tracking error. The first violation latches `limit_exceeded` with its reason; a joint
 //! angle, velocity or tracking error that is not a finite number is always a violation. The
 //! demand is checked as the law made it: joint torques against `tau_max`; worm motor torques
-//! (000) must be finite, and their size is bounded by the law's own `max_motor_torque`
-//! (`tau_max` is a joint torque: it does not apply to a torque at the worm).
+//! (000) must be finite and within `motor_torque_max` (`tau_max` is a joint torque: it does
+//! not apply to a torque at the worm).
 
 use crate::laws::Demand;
 use arm_model::Vec2;
@@ -20,6 +20,8 @@ pub struct Limits {
     pub dq_max: Option<[f64; 2]>,
     /// Largest |tau| commanded per joint (N m).
     pub tau_max: Option<[f64; 2]>,
+    /// Largest |torque| commanded to any worm motor (N m at the worm).
+    pub motor_torque_max: Option<f64>,
     /// Largest tip tracking error |x_ref − x| (m).
     pub tracking_error_max_m: Option<f64>,
 }
@@ -59,6 +61,11 @@ impl LimitWatch {
                 if let Some(v) = m.iter().find(|v| !v.is_finite()) {
                     return Some(("motor torque command not finite (N m)", *v));
                 }
+                if let Some(max) = l.motor_torque_max {
+                    if let Some(v) = m.iter().find(|v| v.abs() > max) {
+                        return Some(("motor torque command above motor_torque_max (N m)", *v));
+                    }
+                }
                 None
             }
         };
@@ -68,7 +75,10 @@ impl LimitWatch {
         for i in 0..2 {
             if !q[i].is_finite() {
                 return Some((
-                    ["joint 1 angle not finite (rad)", "joint 2 angle not finite (rad)"][i],
+                    [
+                        "joint 1 angle not finite (rad)",
+                        "joint 2 angle not finite (rad)",
+                    ][i],
                     q[i],
                 ));
             }
@@ -158,6 +168,22 @@ impl LimitWatch {
         )
     }
 
+    /// Latches a violation found outside [`Limits`] (the watchdog's held-reference check),
+    /// unless one is latched already.
+    pub fn latch(&mut self, reason: &'static str, value: f64, now_ns: u64, events: &mut EventLog) {
+        if self.fault.is_some() {
+            return;
+        }
+        self.fault = Some(reason);
+        events.push(Event {
+            t_ns: now_ns,
+            source: armloop_rt::EventSource::Controller,
+            kind: armloop_rt::Fault::LimitExceeded.into(),
+            reason,
+            value,
+        });
+    }
+
     /// [`LimitWatch::check`] for any demand.
     pub fn check_demand(
         &mut self,
@@ -189,6 +215,23 @@ impl LimitWatch {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_motor_torque_over_motor_torque_max_latches() {
+        let mut w = LimitWatch::new(Limits {
+            motor_torque_max: Some(4.5),
+            ..Limits::default()
+        });
+        let mut ev = EventLog::with_capacity(4);
+        let (q, dq) = (Vec2::zeros(), Vec2::zeros());
+        let demand = |m| Demand::MotorTorque([0.0, 0.0, m, 0.0]);
+        assert!(!w.check_demand(q, dq, &demand(-4.5), 0.0, 1, &mut ev));
+        assert!(w.check_demand(q, dq, &demand(-4.6), 0.0, 2, &mut ev));
+        assert_eq!(
+            ev.events()[0].reason,
+            "motor torque command above motor_torque_max (N m)"
+        );
+    }
 
     #[test]
     fn a_motor_torque_demand_is_checked_for_finiteness_not_against_tau_max() {
@@ -226,6 +269,7 @@ mod tests {
             q_max: Some([3.0, 2.5]),
             dq_max: Some([10.0, 10.0]),
             tau_max: Some([1.0, 0.5]),
+            motor_torque_max: None,
             tracking_error_max_m: Some(0.01),
         }
     }
@@ -324,7 +368,11 @@ mod tests {
             (false, Vec2::new(0.0, 1.0), Vec2::new(0.0, nan), 0.0),
             (false, Vec2::new(0.0, 1.0), Vec2::zeros(), nan),
         ] {
-            let l = if with_limits { limits() } else { Limits::default() };
+            let l = if with_limits {
+                limits()
+            } else {
+                Limits::default()
+            };
             let (mut w, mut ev) = (LimitWatch::new(l), EventLog::with_capacity(4));
             assert!(
                 w.check(q, dq, Vec2::zeros(), e, 1, &mut ev),

@@ -60,9 +60,15 @@ pub struct LawCheck {
     pub dq: Vec2,
     /// What the law asks the actuators for.
     pub demand: Demand,
+    /// The tip reference the law commanded (m): it must rest while the handle holds.
+    pub x_ref: Vec2,
     /// |x_ref − x| (m).
     pub tracking_error_m: f64,
 }
+
+/// How far a law's tip reference may drift while the handle holds (m): numerical noise of
+/// re-evaluating the same reference point, nothing a motion could hide in.
+const HELD_REFERENCE_TOLERANCE_M: f64 = 1e-9;
 
 /// The watchdog.
 #[derive(Debug, Clone)]
@@ -72,6 +78,11 @@ pub struct Watchdog {
     limits: LimitWatch,
     handle: Option<HandleLimits>,
     handle_state: HandleState,
+    /// Whether the watchdog reports the handle's transitions (false when the law does).
+    handle_events: bool,
+    /// The tip reference of the last cycle that passed the checks (m): where a hold on the
+    /// handle must keep it.
+    last_x_ref: Option<Vec2>,
 }
 
 const SOURCE: EventSource = EventSource::Controller;
@@ -85,7 +96,16 @@ impl Watchdog {
             limits: LimitWatch::new(c.limits),
             handle: c.handle,
             handle_state: HandleState::Ok,
+            handle_events: true,
+            last_x_ref: None,
         }
+    }
+
+    /// The watchdog with its handle events on or off (off for a law that reports the handle's
+    /// transitions itself); the hold on the handle is enforced either way.
+    pub fn with_handle_events(mut self, on: bool) -> Self {
+        self.handle_events = on;
+        self
     }
 
     /// The sensor part (counts).
@@ -144,7 +164,7 @@ impl Watchdog {
                 )),
                 HandleState::Ok => None,
             };
-            if let Some((kind, reason)) = event {
+            if let (Some((kind, reason)), true) = (event, self.handle_events) {
                 events.push(Event {
                     t_ns: now_ns,
                     source: SOURCE,
@@ -184,7 +204,9 @@ impl Watchdog {
         }
     }
 
-    /// Checks the law's result against the limits; returns the final permission.
+    /// Checks the law's result against the limits, and while the handle holds, that the law
+    /// keeps its tip reference where it was (every law, whether or not it watches the handle
+    /// itself: a law that moves on is braked); returns the final permission.
     pub fn after_law(
         &mut self,
         permission: Permission,
@@ -197,9 +219,25 @@ impl Watchdog {
                 .limits
                 .check_demand(c.q, c.dq, &c.demand, c.tracking_error_m, now_ns, events)
         {
-            Permission::Brake
-        } else {
-            permission
+            return Permission::Brake;
         }
+        let handle_holds = permission == Permission::Hold && self.handle_state != HandleState::Ok;
+        match self.last_x_ref {
+            Some(held) if handle_holds => {
+                let drift = (c.x_ref - held).norm();
+                // NaN drift is a reference that is no number: not at rest either.
+                if drift.is_nan() || drift > HELD_REFERENCE_TOLERANCE_M {
+                    self.limits.latch(
+                        "the law moved its tip reference while the handle holds the arm (m)",
+                        drift,
+                        now_ns,
+                        events,
+                    );
+                    return Permission::Brake;
+                }
+            }
+            _ => self.last_x_ref = Some(c.x_ref),
+        }
+        permission
     }
 }

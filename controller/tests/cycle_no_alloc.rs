@@ -43,7 +43,11 @@ fn allocations_in(s: &Scenario, cycles: u64) -> u64 {
     // This plant drifts away from the reference on purpose; the scenario's tracking-error
     // limit would brake it, and this test is about a law that runs.
     let mut s = s.clone();
-    s.safety.limits = Default::default();
+    s.safety.limits = scenarios::LimitsConfig {
+        // A worm-motor law needs its motor limit to be built at all.
+        motor_torque_max: s.safety.limits.motor_torque_max,
+        ..Default::default()
+    };
     let s = &s;
     let mut cycle = ControllerCycle::from_scenario(s).expect("the scenario builds");
     let mut events = EventLog::with_capacity(4096);

@@ -99,7 +99,12 @@ fn f05_reedman_law_over_the_alarm_force_never_commands_motion() {
     let mut out = None;
     for _ in 0..2000 {
         seq += 1;
-        let o = c.step(seq as f64 * 1e-3, seq * 1_000_000, Some(&pushed(seq, q, pointer * 10.0)), &mut ev);
+        let o = c.step(
+            seq as f64 * 1e-3,
+            seq * 1_000_000,
+            Some(&pushed(seq, q, pointer * 10.0)),
+            &mut ev,
+        );
         start.get_or_insert(o.x_ref);
         pointer = Vec2::new(o.pointer[0], o.pointer[1]);
         q = [o.q_ref[0], o.q_ref[1]];
@@ -117,7 +122,12 @@ fn f05_reedman_law_over_the_alarm_force_never_commands_motion() {
     let mut x_ref = None;
     for k in 0..500 {
         seq += 1;
-        let o = c.step(seq as f64 * 1e-3, seq * 1_000_000, Some(&pushed(seq, q, pointer * 35.0)), &mut ev);
+        let o = c.step(
+            seq as f64 * 1e-3,
+            seq * 1_000_000,
+            Some(&pushed(seq, q, pointer * 35.0)),
+            &mut ev,
+        );
         q = [o.q_ref[0], o.q_ref[1]];
         let x0 = *x_ref.get_or_insert(o.x_ref);
         assert!(
@@ -155,7 +165,12 @@ fn f05_the_watchdog_holds_a_law_that_ignores_the_handle() {
         let mut first = None;
         for seq in 1..200u64 {
             // The dead-man switch is open: no law may move the arm.
-            let o = c.step(seq as f64 * 1e-3, seq * 1_000_000, Some(&frame(seq, q, false, [0.0; 2])), &mut ev);
+            let o = c.step(
+                seq as f64 * 1e-3,
+                seq * 1_000_000,
+                Some(&frame(seq, q, false, [0.0; 2])),
+                &mut ev,
+            );
             let x0 = *first.get_or_insert(o.x_ref);
             let enabled = o.flags & command_flags::BRAKE == 0;
             assert!(
@@ -178,6 +193,9 @@ fn f05_a_motor_torque_over_its_limit_latches_limit_exceeded() {
         }
         fn demand_kind(&self) -> DemandKind {
             DemandKind::MotorTorque
+        }
+        fn stop_policy(&self) -> StopPolicy {
+            StopPolicy::BrakeAtOnce // as a worm law: the stop is the brake
         }
         fn tracks_reference(&self) -> bool {
             false

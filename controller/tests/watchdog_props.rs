@@ -27,6 +27,7 @@ fn config() -> WatchdogConfig {
             q_max: Some([2.0, 2.0]),
             dq_max: Some([5.0, 5.0]),
             tau_max: Some([1.0, 1.0]),
+            motor_torque_max: None,
             tracking_error_max_m: Some(0.05),
         },
         handle: Some(HandleLimits {
@@ -114,7 +115,7 @@ proptest! {
                 without_new += 1;
             }
             let tau = Vec2::new(s.tau, 0.0);
-            let check = LawCheck { q: Vec2::new(s.q, -s.q), dq: Vec2::zeros(), demand: controller::laws::Demand::JointTorque(tau), tracking_error_m: 0.0 };
+            let check = LawCheck { q: Vec2::new(s.q, -s.q), dq: Vec2::zeros(), demand: controller::laws::Demand::JointTorque(tau), x_ref: Vec2::zeros(), tracking_error_m: 0.0 };
             let perm = w.after_law(before, &check, now, &mut events);
 
             // Latching: once braked, always braked.

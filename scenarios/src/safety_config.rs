@@ -81,6 +81,11 @@ pub struct LimitsConfig {
     pub dq_max: Option<[f64; 2]>,
     /// Largest |tau| commanded (N m).
     pub tau_max: Option<[f64; 2]>,
+    /// Largest |torque| commanded to any worm motor of a worm-driven rig (N m at the worm).
+    /// Required by a law that commands motor torques (000's guided law): `tau_max` is a joint
+    /// torque and does not bound them.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub motor_torque_max: Option<f64>,
     /// Largest tip tracking error (m).
     pub tracking_error_max_m: Option<f64>,
 }
@@ -223,6 +228,16 @@ impl SafetyConfig {
                     "safety.limits.q_min/q_max",
                     format!("{lo:?} / {hi:?}"),
                     "q_min must be below q_max for each joint",
+                ));
+            }
+        }
+        if let Some(m) = l.motor_torque_max {
+            if !(m.is_finite() && m > 0.0) {
+                return Err(invalid(
+                    file,
+                    "safety.limits.motor_torque_max",
+                    m,
+                    "must be a finite number > 0 N m (at the worm)",
                 ));
             }
         }

@@ -57,6 +57,14 @@ fn fits(law: &dyn ControlLaw, s: &Scenario, file: &str) -> Result<(), ScenarioEr
                 "the worm-driven plants take worm motor torques: choose a law that commands them (e.g. \"reedman_guided\")",
             ))
         }
+        (DemandKind::MotorTorque, true) if s.safety.limits.motor_torque_max.is_none() => {
+            return Err(invalid(
+                file,
+                "safety.limits.motor_torque_max",
+                "missing",
+                &format!("law = \"{name}\" commands worm motor torques: the watchdog needs their limit (N m at the worm; tau_max bounds joint torques only)"),
+            ))
+        }
         _ => {}
     }
     let timed = matches!(&s.trajectory, Some(t) if !matches!(t, TrajectoryConfig::GuidedCircle(_)));

@@ -81,8 +81,14 @@ fn gains(file: &str, at: &str, g: &UnwindingGains) -> Result<(), ScenarioError> 
 }
 
 impl ReedmanConfig {
-/// Checks the table, with the force band of `[safety.handle]` it reads (`handle`).
-pub fn validate(&self, handle: &HandleConfig, file: &str) -> Result<(), ScenarioError> {
+/// Checks the table, with the force band of `[safety.handle]` it reads (`handle`) and the
+/// watchdog's `safety.limits.motor_torque_max` (`motor_limit`, N m at the worm).
+pub fn validate(
+    &self,
+    handle: &HandleConfig,
+    motor_limit: Option<f64>,
+    file: &str,
+) -> Result<(), ScenarioError> {
     let c = self;
     let at = "law";
     // 000 eq. (2): F_u,min > 0 (the speed ramps from it), F_u,min < F_u,max <= the alarm.
@@ -150,6 +156,18 @@ pub fn validate(&self, handle: &HandleConfig, file: &str) -> Result<(), Scenario
         c.max_motor_torque,
         "N m",
     )?;
+    if let Some(limit) = motor_limit {
+        // The law's own clamp must sit within the watchdog's limit, or the watchdog brakes
+        // on a command the law thinks is fine.
+        if c.max_motor_torque > limit {
+            return Err(invalid(
+                file,
+                &format!("{at}.max_motor_torque"),
+                c.max_motor_torque,
+                &format!("must be <= safety.limits.motor_torque_max = {limit} N m"),
+            ));
+        }
+    }
     if c.follow_torque > c.max_motor_torque {
         return Err(invalid(
             file,
@@ -178,7 +196,7 @@ impl ReedmanConfig {
                 "law = \"reedman_guided\" reads F_u,min and the maximum allowable force from [safety.handle] (f_u_min, f_u_alarm)",
             )
         })?;
-        c.validate(&handle, file)?;
+        c.validate(&handle, s.safety.limits.motor_torque_max, file)?;
         Ok((c, handle))
     }
 }

@@ -179,8 +179,13 @@ impl ReedmanGuided {
         // gate of eq. (1) on the gauges, per joint.
         let sigma = self.direction(self.s, at_end)?;
         // No motion without the user: the dead-man switch closed and |F_u| at least F_u,min,
-        // with a margin so that the drives have stopped before |F_u| reaches F_u,min.
-        let user = input.deadman_closed && force >= self.speed.f_min + self.hold_margin;
+        // with a margin so that the drives have stopped before |F_u| reaches F_u,min; and none
+        // while |F_u| is above the maximum allowable force (the alarm stops guided motion: a
+        // push that hard is a collision or a struggle, not guidance). The watchdog holds on the
+        // same [safety.handle] thresholds for every law; this law's margins make it stop first.
+        let user = input.deadman_closed
+            && force >= self.speed.f_min + self.hold_margin
+            && !self.monitor.alarm();
         let directions = self.gate.check(sigma, [input.tau_act[0], input.tau_act[1]]);
         let joint_ok = self.gate.joints();
         let blocked = user && !directions && !at_end;
