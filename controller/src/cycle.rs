@@ -382,15 +382,35 @@ fn at_rest(r: Reference) -> Reference {
     }
 }
 
-/// The watchdog a scenario's `[safety]` table describes.
+/// Releases of a loop of period `period_ns` covering `t_s` seconds, at least 1 (rounded up;
+/// a time that is a whole number of periods up to float noise is that number).
+fn releases(t_s: f64, period_ns: u64) -> u32 {
+    let x = t_s * 1e9 / period_ns.max(1) as f64;
+    let n = if (x - x.round()).abs() < 1e-6 {
+        x.round()
+    } else {
+        x.ceil()
+    };
+    // Validated times are finite and bounded; the clamp keeps a NaN or overflow harmless.
+    n.clamp(1.0, f64::from(u32::MAX)) as u32
+}
+
+/// The watchdog a scenario's `[safety]` table describes. The one place where the times of
+/// `[safety]` (s) become counts of the loop's releases.
 pub fn watchdog_config(s: &scenarios::SafetyConfig, period_ns: u64) -> WatchdogConfig {
+    let d = &s.deadline;
     WatchdogConfig {
-        sensor_stale_cycles: s.sensor_stale_cycles_at(period_ns),
+        sensor_stale_cycles: releases(s.sensor_stale_s(), period_ns),
         invalid_frame_limit: s.invalid_frame_limit,
         deadline: DeadlinePolicy {
-            max_consecutive: s.deadline.max_consecutive,
-            max_in_window: s.deadline.max_in_window,
-            window_cycles: s.deadline.window_cycles,
+            max_consecutive: releases(d.max_late_s, period_ns),
+            // "More than" this many: a time of 0 s tolerates no miss at all.
+            max_in_window: if d.max_late_in_window_s > 0.0 {
+                releases(d.max_late_in_window_s, period_ns)
+            } else {
+                0
+            },
+            window_cycles: releases(d.window_s, period_ns),
         },
         limits: Limits {
             q_min: s.limits.q_min,

@@ -1,35 +1,38 @@
-//! Deadline compliance (the OROCOS `maxOverRun` idea): isolated misses are skipped and counted;
-//! `max_consecutive` misses in a row, or more than `max_in_window` misses among the last
-//! `window_cycles` cycles, latch a `deadline_fault`. A cycle counts as missed when its command
-//! was late or when releases were skipped just before it: one hypervisor stall (3-6 ms on this
-//! host, MACHINE-NOTES.md) is one miss, whatever the rate, so the defaults ride it out while a
-//! loop that cannot keep up latches within a few cycles.
+//! Deadline compliance (the OROCOS `maxOverRun` idea), judged in time: every release of the
+//! period counts, the cycle's own (missed when its command was late) and the releases skipped
+//! just before it (they had passed while an earlier cycle ran). `max_consecutive` missed
+//! releases in a row, or more than `max_in_window` among the last `window_cycles` releases,
+//! latch a `deadline_fault`. The scenario gives these as times (`[safety.deadline]`, s) and
+//! `controller::cycle::watchdog_config` turns them into releases at the loop's period, so a
+//! stall of D seconds misses D seconds of releases and is judged the same at 100 Hz and 10 kHz.
 
 use armloop_rt::{Event, EventLog};
 
 /// Largest sliding window supported (releases), so the history is a fixed array.
-pub const MAX_WINDOW: usize = 4096;
+pub const MAX_WINDOW: usize = scenarios::MAX_DEADLINE_WINDOW_RELEASES as usize;
 
-/// The policy's limits.
+const WORDS: usize = MAX_WINDOW / 64;
+
+/// The policy's limits, in releases of the loop's period.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct DeadlinePolicy {
-    /// Misses in a row that latch the fault.
+    /// Missed releases in a row that latch the fault.
     pub max_consecutive: u32,
-    /// Misses within the window that latch the fault (more than this).
+    /// Missed releases within the window that latch the fault (more than this).
     pub max_in_window: u32,
     /// Window length in releases (at most [`MAX_WINDOW`]).
     pub window_cycles: u32,
 }
 
-/// Tracks misses over a sliding window of releases, allocation-free.
+/// Tracks missed releases over a sliding window, allocation-free (one bit per release).
 #[derive(Debug, Clone)]
 pub struct DeadlineWatch {
     policy: DeadlinePolicy,
-    history: [bool; MAX_WINDOW],
+    history: [u64; WORDS],
     head: usize,
     filled: usize,
     in_window: u32,
-    consecutive: u32,
+    consecutive: u64,
     fault: bool,
 }
 
@@ -42,7 +45,7 @@ impl DeadlineWatch {
                 window_cycles: window,
                 ..policy
             },
-            history: [false; MAX_WINDOW],
+            history: [0; WORDS],
             head: 0,
             filled: 0,
             in_window: 0,
@@ -56,16 +59,28 @@ impl DeadlineWatch {
         self.fault
     }
 
+    fn bit(&self, i: usize) -> bool {
+        self.history[i / 64] & (1 << (i % 64)) != 0
+    }
+
+    fn set(&mut self, i: usize, on: bool) {
+        if on {
+            self.history[i / 64] |= 1 << (i % 64);
+        } else {
+            self.history[i / 64] &= !(1 << (i % 64));
+        }
+    }
+
     fn push(&mut self, missed: bool) {
         let window = self.policy.window_cycles as usize;
         if self.filled == window {
-            if self.history[self.head] {
+            if self.bit(self.head) {
                 self.in_window -= 1;
             }
         } else {
             self.filled += 1;
         }
-        self.history[self.head] = missed;
+        self.set(self.head, missed);
         if missed {
             self.in_window += 1;
             self.consecutive += 1;
@@ -73,6 +88,46 @@ impl DeadlineWatch {
             self.consecutive = 0;
         }
         self.head = (self.head + 1) % window;
+    }
+
+    /// `n` missed releases at once: at most one window's worth is written (older ones would
+    /// leave the window anyway), so a long pause costs a bounded time.
+    fn push_missed(&mut self, n: u64) {
+        let window = self.policy.window_cycles as u64;
+        let written = n.min(window);
+        for _ in 0..written {
+            self.push(true);
+        }
+        self.consecutive += n - written;
+    }
+
+    fn judge(&mut self, now_ns: u64, events: &mut EventLog) {
+        if self.fault {
+            return;
+        }
+        let reason = if self.consecutive >= u64::from(self.policy.max_consecutive) {
+            Some((
+                "missed releases in a row reached max_late_s",
+                self.consecutive as f64,
+            ))
+        } else if self.in_window > self.policy.max_in_window {
+            Some((
+                "missed releases in the sliding window above max_late_in_window_s",
+                f64::from(self.in_window),
+            ))
+        } else {
+            None
+        };
+        if let Some((reason, value)) = reason {
+            self.fault = true;
+            events.push(Event {
+                t_ns: now_ns,
+                source: armloop_rt::EventSource::Controller,
+                kind: armloop_rt::Fault::DeadlineFault.into(),
+                reason,
+                value,
+            });
+        }
     }
 
     /// Takes one cycle: `skipped` releases that passed unrun before it, and whether it missed
@@ -84,32 +139,14 @@ impl DeadlineWatch {
         now_ns: u64,
         events: &mut EventLog,
     ) -> bool {
-        self.push(missed || skipped > 0);
-        if !self.fault {
-            let reason = if self.consecutive >= self.policy.max_consecutive {
-                Some((
-                    "deadline misses in a row reached the limit",
-                    self.consecutive,
-                ))
-            } else if self.in_window > self.policy.max_in_window {
-                Some((
-                    "too many deadline misses in the sliding window",
-                    self.in_window,
-                ))
-            } else {
-                None
-            };
-            if let Some((reason, value)) = reason {
-                self.fault = true;
-                events.push(Event {
-                    t_ns: now_ns,
-                    source: armloop_rt::EventSource::Controller,
-                    kind: armloop_rt::Fault::DeadlineFault.into(),
-                    reason,
-                    value: f64::from(value),
-                });
-            }
+        if skipped > 0 {
+            self.push_missed(skipped);
+            // Judged before this cycle's own release: an on-time cycle after a long stall
+            // must not hide the stall.
+            self.judge(now_ns, events);
         }
+        self.push(missed);
+        self.judge(now_ns, events);
         self.fault
     }
 }
@@ -149,19 +186,19 @@ mod tests {
     }
 
     #[test]
-    fn one_stall_is_one_miss_but_a_loop_that_cannot_keep_up_latches() {
+    fn skipped_releases_count_as_missed_time() {
         let (mut w, mut ev) = (watch(), EventLog::with_capacity(4));
-        // A 6 ms hypervisor stall at 1 kHz: one late cycle, then 5 releases skipped.
+        // A stall of one late cycle and one skipped release: 2 in a row, below 3.
         assert!(!w.on_cycle(0, true, 0, &mut ev));
-        assert!(
-            !w.on_cycle(5, false, 1, &mut ev),
-            "a single stall must not latch"
-        );
-        assert!(!w.on_cycle(0, false, 2, &mut ev));
-        // Every cycle late: latched on the third.
-        assert!(!w.on_cycle(1, false, 3, &mut ev));
-        assert!(!w.on_cycle(1, false, 4, &mut ev));
-        assert!(w.on_cycle(1, false, 5, &mut ev));
+        assert!(!w.on_cycle(1, false, 1, &mut ev));
+        // A stall of 3 skipped releases latches even though the cycle after it is on time.
+        assert!(w.on_cycle(3, false, 2, &mut ev));
+    }
+
+    #[test]
+    fn a_pause_longer_than_the_window_is_bounded_and_latches() {
+        let (mut w, mut ev) = (watch(), EventLog::with_capacity(4));
+        assert!(w.on_cycle(u64::MAX / 2, false, 0, &mut ev));
     }
 
     #[test]

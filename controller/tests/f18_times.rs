@@ -55,24 +55,55 @@ fn latches(period_us: u64, slow_s: f64, stall_s: f64) -> bool {
 #[test]
 fn f18_the_same_stall_is_judged_the_same_at_100_hz_and_10_khz() {
     for (slow_s, stall_s) in [(0.002, 0.0), (0.0, 0.02), (0.0, 0.2), (0.2, 0.0)] {
-        let (at_100_hz, at_10_khz) = (latches(10_000, slow_s, stall_s), latches(100, slow_s, stall_s));
+        let (at_100_hz, at_10_khz) = (
+            latches(10_000, slow_s, stall_s),
+            latches(100, slow_s, stall_s),
+        );
         assert_eq!(
             at_100_hz, at_10_khz,
             "{slow_s} s of late commands then a {stall_s} s stall: deadline_fault at 100 Hz {at_100_hz}, at 10 kHz {at_10_khz}"
         );
     }
     // A stall longer than the default limit is a fault at any rate; a 20 ms one is not.
-    assert!(latches(1000, 0.0, 0.2), "a 0.2 s stall must latch deadline_fault");
+    assert!(
+        latches(1000, 0.0, 0.2),
+        "a 0.2 s stall must latch deadline_fault"
+    );
     assert!(!latches(1000, 0.0, 0.02), "a 20 ms stall must not latch");
 }
 
 #[test]
 fn f18_validation_rejects_out_of_range_times_naming_field_and_unit() {
     for (edit, field) in [
-        (("invalid_frame_limit = 3", "sensor_stale_s = 0.0001\ninvalid_frame_limit = 3"), "safety.sensor_stale_s"),
-        (("invalid_frame_limit = 3", "sensor_stale_s = 60.0\ninvalid_frame_limit = 3"), "safety.sensor_stale_s"),
-        (("encoder_counts_per_rev = 980", "encoder_counts_per_rev = 980\ncommand_timeout_s = 0.001"), "plant.command_timeout_s"),
-        (("[safety.deadline]\n", "[safety.deadline]\nmax_late_s = -1.0\n"), "safety.deadline.max_late_s"),
+        (
+            (
+                "invalid_frame_limit = 3",
+                "sensor_stale_s = 0.0001\ninvalid_frame_limit = 3",
+            ),
+            "safety.sensor_stale_s",
+        ),
+        (
+            (
+                "invalid_frame_limit = 3",
+                "sensor_stale_s = 60.0\ninvalid_frame_limit = 3",
+            ),
+            "safety.sensor_stale_s",
+        ),
+        (
+            (
+                "encoder_counts_per_rev = 980",
+                "encoder_counts_per_rev = 980\ncommand_timeout_s = 0.001",
+            ),
+            "plant.command_timeout_s",
+        ),
+        (
+            ("max_late_s = 0.05 ", "max_late_s = -1.0 "),
+            "safety.deadline.max_late_s",
+        ),
+        (
+            ("window_s = 1.0", "window_s = 100.0"),
+            "safety.deadline.window_s",
+        ),
     ] {
         let e = scenario(1000, &[edit]).expect_err(&format!("{:?} was accepted", edit.1));
         assert!(
@@ -85,8 +116,20 @@ fn f18_validation_rejects_out_of_range_times_naming_field_and_unit() {
 #[test]
 fn f18_a_key_in_cycles_is_refused_naming_its_replacement() {
     for (edit, new) in [
-        (("invalid_frame_limit = 3", "sensor_stale_cycles = 100\ninvalid_frame_limit = 3"), "safety.sensor_stale_s"),
-        (("encoder_counts_per_rev = 980", "encoder_counts_per_rev = 980\ncommand_timeout_periods = 100"), "plant.command_timeout_s"),
+        (
+            (
+                "invalid_frame_limit = 3",
+                "sensor_stale_cycles = 100\ninvalid_frame_limit = 3",
+            ),
+            "safety.sensor_stale_s",
+        ),
+        (
+            (
+                "encoder_counts_per_rev = 980",
+                "encoder_counts_per_rev = 980\ncommand_timeout_periods = 100",
+            ),
+            "plant.command_timeout_s",
+        ),
     ] {
         let e = scenario(1000, &[edit]).expect_err(&format!("{:?} was accepted", edit.1));
         assert!(e.contains(new), "the message must name {new}: {e}");

@@ -33,10 +33,13 @@ pub use builtin::{
 pub use error::ScenarioError;
 pub use guided_path::{validate_guided_circle, validate_guided_circle_reach, GuidedCircleConfig};
 pub use law_config::{ActuatorConfig, DisturbanceConfig};
-pub use safety_config::{DeadlineConfig, HandleConfig, LimitsConfig, DEFAULT_SENSOR_STALE_NS};
+pub use safety_config::{
+    DeadlineConfig, HandleConfig, LimitsConfig, RetiredKey, DEFAULT_MAX_LATE_S,
+    DEFAULT_SENSOR_STALE_S, MAX_DEADLINE_WINDOW_RELEASES, MAX_WATCH_TIME_S,
+};
 pub use schema::{
     ControllerConfig, PlantConfig, PlantModel, RtSection, SafetyConfig, Scenario, TimingConfig,
-    TrajectoryConfig, TriggerMode, VelocityEstimatorConfig, MIN_DEFAULT_COMMAND_TIMEOUT_NS,
+    TrajectoryConfig, TriggerMode, VelocityEstimatorConfig, DEFAULT_COMMAND_TIMEOUT_S,
 };
 /// The TOML crate the `[law]` table is written in (`Scenario::law` is a `toml::Table`).
 pub use toml;

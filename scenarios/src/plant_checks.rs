@@ -7,7 +7,11 @@ use crate::error::ScenarioError;
 use crate::law_config::ActuatorConfig;
 use crate::schema::{PlantConfig, PlantModel, Scenario};
 
-pub(crate) fn validate_plant(p: &PlantConfig, file: &str) -> Result<(), ScenarioError> {
+pub(crate) fn validate_plant(
+    p: &PlantConfig,
+    file: &str,
+    period_s: f64,
+) -> Result<(), ScenarioError> {
     if !p
         .initial_q
         .iter()
@@ -21,16 +25,22 @@ pub(crate) fn validate_plant(p: &PlantConfig, file: &str) -> Result<(), Scenario
             "must be finite",
         ));
     }
-    if let Some(n) = p.command_timeout_periods {
-        if !(1..=1000).contains(&n) {
-            return Err(invalid(
-                file,
-                "plant.command_timeout_periods",
-                n,
-                "must be 1..=1000 periods",
-            ));
-        }
+    if p.command_timeout_periods.is_some() {
+        return Err(crate::safety_config::retired(
+            file,
+            "plant.command_timeout_periods",
+            "plant.command_timeout_s",
+        ));
     }
+    // Three periods: a command late by a period or two is jitter, not a silent controller.
+    crate::safety_config::check_time(
+        file,
+        "plant.command_timeout_s",
+        p.command_timeout_s(),
+        3.0 * period_s,
+        crate::safety_config::MAX_WATCH_TIME_S,
+        "3 periods",
+    )?;
     Ok(())
 }
 

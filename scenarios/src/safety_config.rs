@@ -3,18 +3,34 @@
 
 use crate::checks::invalid;
 use crate::error::ScenarioError;
+use crate::schema::DEFAULT_COMMAND_TIMEOUT_S;
 use serde::{Deserialize, Serialize};
 
-/// `[safety]`.
+/// A key that was renamed: any value is read so that validation can name its replacement
+/// (one clear error instead of serde's list of every known key).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct RetiredKey;
+
+impl<'de> Deserialize<'de> for RetiredKey {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        serde::de::IgnoredAny::deserialize(d).map(|_| RetiredKey)
+    }
+}
+
+/// `[safety]`. Every limit on time is written in seconds: a count of cycles means a different
+/// time at every rate. The controller converts to cycles in one place
+/// (`controller::cycle::watchdog_config`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SafetyConfig {
-    /// Cycles without a new sensor sequence number before `sensor_stale` latches. Absent:
-    /// [`DEFAULT_SENSOR_STALE_NS`] worth of cycles (at least 3), see
-    /// [`SafetyConfig::sensor_stale_cycles_at`]. A plant that dies is seen at once (its
-    /// process is watched); this catches one that is alive but silent.
+    /// How long no new sensor sequence number may arrive before `sensor_stale` latches (s).
+    /// Absent: [`DEFAULT_SENSOR_STALE_S`]. A plant that dies is seen at once (its process is
+    /// watched); this catches one that is alive but silent.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub sensor_stale_cycles: Option<u32>,
+    pub sensor_stale_s: Option<f64>,
+    /// Retired (cycles): replaced by `sensor_stale_s`.
+    #[serde(default, skip_serializing)]
+    pub sensor_stale_cycles: Option<RetiredKey>,
     /// Invalid sensor frames in a row before `invalid_frame` latches.
     #[serde(default = "default_invalid_limit")]
     pub invalid_frame_limit: u32,
@@ -38,33 +54,47 @@ fn default_hold_before_brake() -> f64 {
     0.1
 }
 
-/// `[safety.deadline]`: N misses in a row or more than M in a window latch `deadline_fault`.
-/// A cycle misses when its command is late or releases were skipped before it, so one
-/// stall of a few ms (a VM's vCPU, an interrupt storm) is one or two misses at 1 kHz.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+/// `[safety.deadline]`, in time: a release misses when its command is late or it was skipped
+/// (it had passed while an earlier cycle ran), so a stall of D seconds misses D seconds of
+/// releases at any rate. Misses covering `max_late_s` in a row, or more than
+/// `max_late_in_window_s` of misses within the last `window_s`, latch `deadline_fault`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct DeadlineConfig {
-    /// Misses in a row that latch (default 10: an isolated stall gives 1-2 at 1 kHz; 10 in a
-    /// row is a loop that cannot keep up). Counted in cycles: check it for 10 kHz scenarios on
-    /// a host that stalls for a millisecond or more.
-    #[serde(default = "default_consecutive")]
-    pub max_consecutive: u32,
-    /// More misses than this within the window latch (default 100, i.e. 10 %: a late cycle
-    /// delays one command by one period, which a well-damped loop rides out; a loop that misses
-    /// more than one cycle in ten is not keeping its contract).
-    #[serde(default = "default_in_window")]
-    pub max_in_window: u32,
-    /// The window, in cycles (default 1000; at most 4096).
+    /// Missed releases in a row covering this long latch (s). Default
+    /// [`DEFAULT_MAX_LATE_S`]: as long as the plant's default command timeout, the silence the
+    /// arm's stopping distance allows (see [`DEFAULT_COMMAND_TIMEOUT_S`]); a loop late for
+    /// longer has lost its contract whether or not a command got through.
+    #[serde(default = "default_max_late")]
+    pub max_late_s: f64,
+    /// More missed time than this within the window latches (s). Default 0.1 s in 1 s, i.e.
+    /// 10 %: a late release delays one command by one period, which a well-damped loop rides
+    /// out; a loop that misses more than one release in ten is not keeping its contract.
+    #[serde(default = "default_late_in_window")]
+    pub max_late_in_window_s: f64,
+    /// The sliding window (s). Default 1 s; at most [`MAX_DEADLINE_WINDOW_RELEASES`] periods.
     #[serde(default = "default_window")]
-    pub window_cycles: u32,
+    pub window_s: f64,
+    /// Retired (cycles): replaced by `max_late_s`.
+    #[serde(default, skip_serializing)]
+    pub max_consecutive: Option<RetiredKey>,
+    /// Retired (cycles): replaced by `max_late_in_window_s`.
+    #[serde(default, skip_serializing)]
+    pub max_in_window: Option<RetiredKey>,
+    /// Retired (cycles): replaced by `window_s`.
+    #[serde(default, skip_serializing)]
+    pub window_cycles: Option<RetiredKey>,
 }
 
 impl Default for DeadlineConfig {
     fn default() -> Self {
         Self {
-            max_consecutive: default_consecutive(),
-            max_in_window: default_in_window(),
-            window_cycles: default_window(),
+            max_late_s: default_max_late(),
+            max_late_in_window_s: default_late_in_window(),
+            window_s: default_window(),
+            max_consecutive: None,
+            max_in_window: None,
+            window_cycles: None,
         }
     }
 }
@@ -101,27 +131,70 @@ pub struct HandleConfig {
     pub f_u_alarm: f64,
 }
 
-/// How long the sensor stream may pause before `sensor_stale` latches when
-/// `sensor_stale_cycles` is absent: 100 ms, the same as the plant's default command timeout
-/// and for the same reason (see `scenarios::MIN_DEFAULT_COMMAND_TIMEOUT_NS`).
-pub const DEFAULT_SENSOR_STALE_NS: u64 = 100_000_000;
+/// The default sensor stale limit (s): the same as the plant's default command timeout, for
+/// the same reason (the stopping distance it allows; see [`DEFAULT_COMMAND_TIMEOUT_S`]).
+pub const DEFAULT_SENSOR_STALE_S: f64 = DEFAULT_COMMAND_TIMEOUT_S;
+
+/// The default of `max_late_s` (s): the default command timeout.
+pub const DEFAULT_MAX_LATE_S: f64 = DEFAULT_COMMAND_TIMEOUT_S;
+
+/// The longest deadline window in releases, so that the controller's history of misses is a
+/// fixed array.
+pub const MAX_DEADLINE_WINDOW_RELEASES: u64 = 65_536;
+
+/// The largest stale limit, command timeout or `max_late_s` a scenario may set (s): beyond it
+/// a silent or late loop is not being watched.
+pub const MAX_WATCH_TIME_S: f64 = 10.0;
 
 fn default_invalid_limit() -> u32 {
     3
 }
-fn default_consecutive() -> u32 {
-    10
+fn default_max_late() -> f64 {
+    DEFAULT_MAX_LATE_S
 }
-fn default_in_window() -> u32 {
-    100
+fn default_late_in_window() -> f64 {
+    0.1
 }
-fn default_window() -> u32 {
-    1000
+fn default_window() -> f64 {
+    1.0
+}
+
+/// `v` (s) must be finite and within `lo..=hi` s; the message names the field, the unit and,
+/// where the bound comes from the period, the period.
+pub fn check_time(
+    file: &str,
+    field: &str,
+    v: f64,
+    lo: f64,
+    hi: f64,
+    why_lo: &str,
+) -> Result<(), ScenarioError> {
+    if v.is_finite() && v >= lo - 1e-12 && v <= hi {
+        Ok(())
+    } else {
+        Err(invalid(
+            file,
+            field,
+            v,
+            &format!("must be a time in seconds from {lo} s ({why_lo}) to {hi} s"),
+        ))
+    }
+}
+
+/// The error for a renamed key, naming its replacement.
+pub fn retired(file: &str, old: &str, new: &str) -> ScenarioError {
+    invalid(
+        file,
+        old,
+        "set",
+        &format!("was renamed: write `{new}` in seconds (a count of cycles is a different time at every rate)"),
+    )
 }
 
 impl Default for SafetyConfig {
     fn default() -> Self {
         Self {
+            sensor_stale_s: None,
             sensor_stale_cycles: None,
             invalid_frame_limit: default_invalid_limit(),
             deadline: DeadlineConfig::default(),
@@ -137,27 +210,49 @@ fn pair_ok(v: Option<[f64; 2]>, positive: bool) -> bool {
 }
 
 impl SafetyConfig {
-    /// `sensor_stale_cycles` for a loop period of `period_ns`: as given, or
-    /// [`DEFAULT_SENSOR_STALE_NS`] worth of cycles (at least 3).
-    pub fn sensor_stale_cycles_at(&self, period_ns: u64) -> u32 {
-        self.sensor_stale_cycles.unwrap_or_else(|| {
-            let cycles = DEFAULT_SENSOR_STALE_NS.div_ceil(period_ns.max(1)).max(3);
-            u32::try_from(cycles).unwrap_or(u32::MAX)
-        })
+    /// The sensor stale limit (s): as given or [`DEFAULT_SENSOR_STALE_S`].
+    pub fn sensor_stale_s(&self) -> f64 {
+        self.sensor_stale_s.unwrap_or(DEFAULT_SENSOR_STALE_S)
     }
 
-    /// Checks every value.
-    pub fn validate(&self, file: &str) -> Result<(), ScenarioError> {
-        if let Some(n) = self.sensor_stale_cycles {
-            if !(1..=100_000).contains(&n) {
-                return Err(invalid(
-                    file,
-                    "safety.sensor_stale_cycles",
-                    n,
-                    "must be 1..=100000 cycles",
-                ));
+    /// Checks every value; the time limits against the loop period `period_s`.
+    pub fn validate(&self, file: &str, period_s: f64) -> Result<(), ScenarioError> {
+        let d = &self.deadline;
+        for (set, old, new) in [
+            (
+                self.sensor_stale_cycles.is_some(),
+                "safety.sensor_stale_cycles",
+                "safety.sensor_stale_s",
+            ),
+            (
+                d.max_consecutive.is_some(),
+                "safety.deadline.max_consecutive",
+                "safety.deadline.max_late_s",
+            ),
+            (
+                d.max_in_window.is_some(),
+                "safety.deadline.max_in_window",
+                "safety.deadline.max_late_in_window_s",
+            ),
+            (
+                d.window_cycles.is_some(),
+                "safety.deadline.window_cycles",
+                "safety.deadline.window_s",
+            ),
+        ] {
+            if set {
+                return Err(retired(file, old, new));
             }
         }
+        // Three periods: one late frame, or two, is jitter, not silence.
+        check_time(
+            file,
+            "safety.sensor_stale_s",
+            self.sensor_stale_s(),
+            3.0 * period_s,
+            MAX_WATCH_TIME_S,
+            "3 periods",
+        )?;
         if !(1..=100_000).contains(&self.invalid_frame_limit) {
             return Err(invalid(
                 file,
@@ -176,29 +271,34 @@ impl SafetyConfig {
                 "must be 0..=5 s",
             ));
         }
-        let d = &self.deadline;
-        if d.max_consecutive == 0 {
+        check_time(
+            file,
+            "safety.deadline.max_late_s",
+            d.max_late_s,
+            period_s,
+            60.0,
+            "one period",
+        )?;
+        check_time(
+            file,
+            "safety.deadline.window_s",
+            d.window_s,
+            period_s,
+            MAX_DEADLINE_WINDOW_RELEASES as f64 * period_s,
+            "one period; at most 65536 periods",
+        )?;
+        if !(d.max_late_in_window_s.is_finite()
+            && d.max_late_in_window_s >= 0.0
+            && d.max_late_in_window_s < d.window_s)
+        {
             return Err(invalid(
                 file,
-                "safety.deadline.max_consecutive",
-                0,
-                "must be >= 1",
-            ));
-        }
-        if !(1..=4096).contains(&d.window_cycles) {
-            return Err(invalid(
-                file,
-                "safety.deadline.window_cycles",
-                d.window_cycles,
-                "must be 1..=4096 cycles",
-            ));
-        }
-        if d.max_in_window >= d.window_cycles {
-            return Err(invalid(
-                file,
-                "safety.deadline.max_in_window",
-                d.max_in_window,
-                "must be below window_cycles",
+                "safety.deadline.max_late_in_window_s",
+                d.max_late_in_window_s,
+                &format!(
+                    "must be a time in seconds >= 0 and below window_s = {} s",
+                    d.window_s
+                ),
             ));
         }
         let l = &self.limits;

@@ -274,10 +274,13 @@ pub struct PlantConfig {
     /// Initial joint velocities (rad/s).
     #[serde(default)]
     pub initial_dq: [f64; 2],
-    /// Brake if no fresh command arrived within this many periods. Absent: 3 periods, but
-    /// never less than [`MIN_DEFAULT_COMMAND_TIMEOUT_NS`] (see [`PlantConfig::command_timeout_ns`]).
-    #[serde(default)]
-    pub command_timeout_periods: Option<u32>,
+    /// Brake if no fresh command arrived within this long (s). Absent:
+    /// [`DEFAULT_COMMAND_TIMEOUT_S`].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub command_timeout_s: Option<f64>,
+    /// Retired (periods): replaced by `command_timeout_s`.
+    #[serde(default, skip_serializing)]
+    pub command_timeout_periods: Option<crate::safety_config::RetiredKey>,
     /// The frame `initial_q` is written in; loading converts frame B to frame A.
     #[serde(default)]
     pub initial_q_frame: AngleFrame,
@@ -286,20 +289,34 @@ pub struct PlantConfig {
     pub settings: toml::Table,
 }
 
-/// The shortest default command timeout (100 ms, the EtherCAT SyncManager watchdog's default).
-/// A controller that dies is seen at once (the driver watches its process through a pidfd), so
-/// the timeout only has to catch one that is alive but silent. A general-purpose kernel, and
-/// above all a virtual machine's vCPU, can stall a real-time thread for tens of ms (README
-/// "What to expect" has the measurements); a 3-period timeout would brake the arm there with
-/// nothing wrong. An explicit `command_timeout_periods` is taken as given.
-pub const MIN_DEFAULT_COMMAND_TIMEOUT_NS: u64 = 100_000_000;
+/// The default command timeout (s), and the default sensor stale limit and `max_late_s`.
+///
+/// Why 50 ms: it is the time the arm may run on without a fresh command (or the controller
+/// without a fresh frame) before it is braked, so it is set by the travel it allows at the
+/// scenario's velocity limit: per joint dq_max × timeout, at the tip at most
+/// (l1 + 2 l2) dq_max × timeout (|J q'| with both joints at dq_max). For the 000 worm arm
+/// (dq_max 0.5 rad/s, l1 = 0.45 m, l2 = 0.415 m) that is 0.025 rad and 32 mm; for the
+/// Micro-Box arm of 002 (dq_max 12.57 rad/s, the gearmotor's top speed, links of 0.12 m)
+/// 0.63 rad and 0.23 m, a loose bound because its dq_max is the motor's, far above what the
+/// ellipse needs. A scenario whose arm is faster, or whose envelope is tighter, sets
+/// `command_timeout_s` and `sensor_stale_s` lower by the same product. ASSUMPTION: 50 ms, no
+/// paper gives a timeout. It is not chosen from a host's stalls: a stall longer than this is a
+/// correct fault (README "What to expect").
+/// A controller that dies is seen at once (the driver watches its process through a pidfd);
+/// the timeout only has to catch one that is alive but silent.
+pub const DEFAULT_COMMAND_TIMEOUT_S: f64 = 0.05;
 
 impl PlantConfig {
+    /// The command timeout (s): as given, or [`DEFAULT_COMMAND_TIMEOUT_S`].
+    pub fn command_timeout_s(&self) -> f64 {
+        self.command_timeout_s.unwrap_or(DEFAULT_COMMAND_TIMEOUT_S)
+    }
+
     /// The command timeout in ns for a period of `period_ns`.
-    pub fn command_timeout_ns(&self, period_ns: u64) -> u64 {
-        match self.command_timeout_periods {
-            Some(n) => u64::from(n) * period_ns,
-            None => (3 * period_ns).max(MIN_DEFAULT_COMMAND_TIMEOUT_NS),
-        }
+    /// (`period_ns` is unused since the timeout is a time; kept so that every caller converts
+    /// the same way.)
+    pub fn command_timeout_ns(&self, _period_ns: u64) -> u64 {
+        // Validated: finite, 3 periods to 10 s, so the product fits.
+        (self.command_timeout_s() * 1e9).round() as u64
     }
 }

@@ -121,11 +121,16 @@ impl Scenario {
                 "without a time trajectory (none, or a guided path the user paces) the run has no length in time: give it in s",
             ));
         }
-        crate::plant_checks::validate_plant(&self.plant, file)?;
+        crate::plant_checks::validate_plant(
+            &self.plant,
+            file,
+            self.timing.period_ns() as f64 * 1e-9,
+        )?;
         crate::plant_checks::validate_plant_interface(self, file)?;
         crate::law_table::finite_numbers(&self.plant.settings, "plant", file)?;
         crate::guided_path::validate_guided_path(self, file)?;
-        self.safety.validate(file)?;
+        self.safety
+            .validate(file, self.timing.period_ns() as f64 * 1e-9)?;
         for (who, rt) in [
             ("rt.controller", &self.rt.controller),
             ("rt.plant", &self.rt.plant),

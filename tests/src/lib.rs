@@ -107,20 +107,24 @@ pub fn default_scenario_with_arm(dir: &Path, arm: &str) -> PathBuf {
 
 /// Edits a copy of the default scenario so that the test host's stalls cannot end the run with a
 /// fault of their own, and a fault-injection test sees only the fault it injects: the sensor
-/// stale limit 1000 cycles, the command timeout 1000 periods (unless `keep_command_timeout`,
-/// for a test of that timeout), no tracking limit to speak of (1 m) and a deadline watchdog that
-/// latches only on 1000 misses. On bad minutes the hypervisor stops one vCPU for up to ~100 ms
-/// (README, Timing), which trips the 100 ms defaults and the 20 mm tracking limit. A peer's
+/// stale limit 1 s, the command timeout 1 s (unless `keep_command_timeout`, for a test of that
+/// timeout), no tracking limit to speak of (1 m) and a deadline watchdog that latches only on
+/// 1 s late in a row or 0.999 s in its 1 s window. On bad minutes the hypervisor stops one vCPU
+/// for up to ~100 ms (README, Timing), which trips the 50 ms defaults (a correct fault for an
+/// arm) and the 20 mm tracking limit. A peer's
 /// death is still seen at once (pidfd), and the injected faults latch as they would by default.
 pub fn tolerant_of_host_stalls(text: &str, keep_command_timeout: bool) -> String {
     let mut edits = vec![
-        ("[safety]\n", "[safety]\nsensor_stale_cycles = 1000\n"),
+        ("[safety]\n", "[safety]\nsensor_stale_s = 1.0\n"),
         ("tracking_error_max_m = 0.02", "tracking_error_max_m = 1.0"),
-        ("max_consecutive = 10 ", "max_consecutive = 1000 "),
-        ("max_in_window = 100 ", "max_in_window = 999 "),
+        ("max_late_s = 0.05 ", "max_late_s = 1.0 "),
+        (
+            "max_late_in_window_s = 0.1 ",
+            "max_late_in_window_s = 0.999 ",
+        ),
     ];
     if !keep_command_timeout {
-        edits.push(("[plant]\n", "[plant]\ncommand_timeout_periods = 1000\n"));
+        edits.push(("[plant]\n", "[plant]\ncommand_timeout_s = 1.0\n"));
     }
     let mut out = text.to_string();
     for (from, to) in edits {

@@ -186,10 +186,10 @@ fn default_run_completes_one_trajectory_with_two_live_daemons() {
     }
     let plant = read_json(&run_dir.join("plant-report.json"));
     assert_eq!(num(&plant, "driver.command_frames_lost"), 0.0);
-    // The time-based defaults at 1 kHz: 100 ms of sensor silence, a 100 ms command timeout.
+    // The time defaults at 1 kHz: 50 ms of sensor silence, a 50 ms command timeout.
     let ctl = read_json(&run_dir.join("controller-report.json"));
-    assert_eq!(num(&ctl, "safety.sensor_stale_cycles"), 100.0);
-    assert_eq!(num(&plant, "driver.command_timeout_ns"), 100e6);
+    assert_eq!(num(&ctl, "safety.sensor_stale_cycles"), 50.0);
+    assert_eq!(num(&plant, "driver.command_timeout_ns"), 50e6);
     assert!(
         stdout.contains("tracking"),
         "no summary for a person:\n{stdout}"

@@ -3,8 +3,9 @@
 #
 # Runs cyclictest (1 kHz, FIFO 80, memory locked, pinned to one CPU, /dev/cpu_dma_latency held
 # at 0 as cyclictest does) RUNS times for SECONDS each and counts the wake-ups later than 5, 10,
-# 20 and 50 ms. These figures set the defaults of `plant.command_timeout_periods` and
-# `safety.sensor_stale_cycles` (scenarios/src/schema.rs, scenarios/src/safety_config.rs).
+# 20 and 50 ms. These figures do not set the defaults of `plant.command_timeout_s` and
+# `safety.sensor_stale_s` (the stopping distance does, scenarios/src/schema.rs): they say how
+# often this host's stalls exceed them, i.e. how often a run here ends in a correct fault.
 #
 # Usage: tools/measure/host-stalls.sh [RUNS=3] [SECONDS=60] [CPU=1]   (as root)
 set -euo pipefail

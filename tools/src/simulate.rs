@@ -203,7 +203,8 @@ pub fn run_lockstep(
             events: all_events,
             events_dropped: events.dropped() + plant_events_dropped,
             fault: cycle.fault().map(str::to_string),
-            sensor_stale_cycles: scenario.safety.sensor_stale_cycles_at(period_ns),
+            sensor_stale_cycles: controller::cycle::watchdog_config(&scenario.safety, period_ns)
+                .sensor_stale_cycles,
         },
     })
 }

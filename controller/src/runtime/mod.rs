@@ -174,7 +174,8 @@ fn report(
             events: d.events.records(),
             events_dropped: d.events.dropped(),
             fault: cycle.fault().map(str::to_string),
-            sensor_stale_cycles: scenario.safety.sensor_stale_cycles_at(period_ns),
+            sensor_stale_cycles: crate::cycle::watchdog_config(&scenario.safety, period_ns)
+                .sensor_stale_cycles,
         },
     })
 }

@@ -42,15 +42,15 @@ pub fn bench_scenario(
     if one_core {
         s.rt.plant.cpu = s.rt.controller.cpu;
     }
-    // The time-based defaults (100 ms of sensor silence, 100 ms command timeout) at every
-    // rate, so that a virtual machine's vCPU stalls (tens of ms) do not end a measurement early.
-    s.safety.sensor_stale_cycles = None;
-    s.plant.command_timeout_periods = None;
+    // The default sensor stale limit and command timeout (times, the same at every rate).
+    s.safety.sensor_stale_s = None;
+    s.plant.command_timeout_s = None;
     // ASSUMPTION (bench): the deadline watchdog counts but never latches, so a burst of misses
     // (a host stall at 10 kHz) is measured and reported instead of ending the run.
-    s.safety.deadline.window_cycles = 4096;
-    s.safety.deadline.max_in_window = 4095;
-    s.safety.deadline.max_consecutive = u32::MAX;
+    let period_s = s.timing.period_ns() as f64 * 1e-9;
+    s.safety.deadline.window_s = 4096.0 * period_s;
+    s.safety.deadline.max_late_in_window_s = 4095.0 * period_s;
+    s.safety.deadline.max_late_s = 60.0;
     s.validate(&format!("bench scenario ({arm_name})"))?;
     Ok(s)
 }
@@ -325,8 +325,12 @@ mod tests {
             assert_eq!(s.rt.plant.cpu, s.rt.controller.cpu);
             assert_eq!(s.timing.period_us, period_us);
             assert_eq!(s.timing.trigger, TriggerMode::Sensor);
-            let stale = s.safety.sensor_stale_cycles_at(s.timing.period_ns());
-            assert!(u64::from(stale) * period_us >= 100_000);
+            let stale = controller::cycle::watchdog_config(&s.safety, s.timing.period_ns())
+                .sensor_stale_cycles;
+            assert!(
+                (u64::from(stale) * period_us) as f64 * 1e-6
+                    >= scenarios::DEFAULT_SENSOR_STALE_S - 1e-9
+            );
         }
     }
 }
