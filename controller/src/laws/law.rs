@@ -181,7 +181,8 @@ pub trait ControlLaw: std::fmt::Debug + Send {
 
     /// True if the law holds on the handle by itself (the dead-man switch and the force band
     /// of `[safety.handle]`, with its own margin and events): the watchdog then leaves the
-    /// handle to it instead of holding the reference a second time.
+    /// handle's events to it, and still holds every law on the same thresholds (a law whose
+    /// tip reference moves while the handle holds is braked).
     fn watches_handle(&self) -> bool {
         false
     }
