@@ -58,3 +58,33 @@ impl<H: Hardware> Hardware for FaultInjector<'_, H> {
         self.inner.safe_stop();
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use hw_driver::mock::MockHardware;
+
+    #[test]
+    fn f12_injection_is_refused_for_a_real_backend() {
+        // The mock declares no backend kind, as a real driver's backend would not: real.
+        let mut mock = MockHardware::new();
+        let plan = InjectionPlan {
+            nan_sensor_after_reads: Some(10),
+            ..InjectionPlan::default()
+        };
+        let err = FaultInjector::new(&mut mock, plan).expect_err("injection into a real backend");
+        assert!(
+            err.to_string().contains("--inject-nan-sensor-after"),
+            "the refusal names no flag: {err}"
+        );
+        let panic_plan = InjectionPlan {
+            panic_after_ticks: Some(10),
+            ..InjectionPlan::default()
+        };
+        assert!(FaultInjector::new(&mut mock, panic_plan).is_err());
+        // The emulator's plants are declared emulated: they take the same plan.
+        let s = scenarios::Scenario::builtin(scenarios::DEFAULT_SCENARIO).unwrap();
+        let mut plant = crate::registry::build(&s).unwrap();
+        assert!(FaultInjector::new(&mut plant, plan).is_ok());
+    }
+}
