@@ -1,6 +1,17 @@
 //! `armloop run`: checks the scenario, prepares the run folder, cleans dead iceoryx2 nodes,
 //! starts plant-emulator then controller as two child processes, forwards SIGINT/SIGTERM,
 //! reaps both, and merges their reports into `summary.json`.
+//!
+//! Signals (finding 11): each daemon runs in a process group of its own, so a Ctrl-C at the
+//! terminal (SIGINT to the foreground group) reaches only the launcher, which stops the
+//! controller first (it brakes the arm and writes its report while the plant still serves)
+//! and the plant once the controller is gone. Each daemon also asks the kernel for SIGTERM
+//! when the launcher dies (`PR_SET_PDEATHSIG`), so a launcher killed with SIGKILL takes them
+//! down. Then both get SIGTERM at once and "controller first" cannot hold; that is safe: the
+//! plant's SIGTERM path safe-stops (brakes) its hardware whatever the controller still sends,
+//! and the controller, itself stopping, does not count the plant's end as a fault.
+//! PR_SET_PDEATHSIG fires when the launcher's *thread* that spawned the daemons ends; `run`
+//! spawns and supervises on one thread and returns only after both were reaped.
 
 use crate::daemons::daemon_dir;
 use crate::error::ToolError;
@@ -11,6 +22,7 @@ use plant_emulator::report::PlantReport;
 use scenarios::Scenario;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
+use std::os::unix::process::CommandExt;
 use std::process::{Child, Command, ExitStatus, Stdio};
 use std::time::{Duration, Instant};
 
@@ -59,12 +71,30 @@ fn spawn(bin: &Path, args: &[&str], log: &Path) -> Result<Child, ToolError> {
         file: log.display().to_string(),
         reason: e.to_string(),
     })?;
-    Command::new(bin)
-        .args(args)
+    let launcher = std::process::id() as libc::pid_t;
+    let mut cmd = Command::new(bin);
+    cmd.args(args)
         .stdin(Stdio::null())
         .stdout(Stdio::null())
         .stderr(Stdio::from(log_file))
-        .spawn()
+        // Its own process group: a terminal's Ctrl-C reaches the launcher only.
+        .process_group(0);
+    // SAFETY: between fork and exec only async-signal-safe calls (prctl, getppid, kill).
+    unsafe {
+        cmd.pre_exec(move || {
+            if libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGTERM as libc::c_ulong, 0, 0, 0) != 0 {
+                return Err(std::io::Error::last_os_error());
+            }
+            // The launcher may have died between fork and prctl: then no signal would come,
+            // so do not start at all (SIGTERM to ourselves would only meet the launcher's
+            // inherited handler here, before exec).
+            if libc::getppid() != launcher {
+                return Err(std::io::Error::other("the launcher died while starting a daemon"));
+            }
+            Ok(())
+        });
+    }
+    cmd.spawn()
         .map_err(|e| ToolError::Spawn {
             name,
             reason: e.to_string(),
