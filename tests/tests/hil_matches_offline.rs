@@ -52,25 +52,55 @@ enum Verdict {
     Fail(String),
 }
 
-/// Judges one HIL attempt.
+/// Evidence in a summary that the host stopped a daemon (20 ms or more of its own wake-up
+/// latency, `armloop_tests::host_stall`), or None; a summary without both sides' timing (a
+/// daemon died before reporting) shows none.
+fn stall(summary: &serde_json::Value) -> Option<String> {
+    let timing = &summary["timing"];
+    if timing["wakeup_latency_us"]["max"].is_number()
+        && timing["plant_tick_latency_us"]["max"].is_number()
+    {
+        armloop_tests::host_stall(summary)
+    } else {
+        None
+    }
+}
+
+/// Judges one HIL attempt: only a run whose own timing shows a host stall is retried; a crash
+/// (a daemon's exit code other than 0, or the controller's 3 for a latched fault) or a fault,
+/// failure or short run with no stall behind it fails the test.
 fn judge(a: &Attempt) -> Verdict {
     if let Some(e) = &a.launch_error {
         return Verdict::Fail(format!("the launcher failed: {e}"));
     }
     let Some(summary) = a.summary.as_ref() else {
-        return Verdict::Fail("the HIL run wrote no summary".to_string());
+        return Verdict::Fail(format!(
+            "the HIL run wrote no summary (crashed?): {:?}",
+            a.failure
+        ));
     };
-    let fault = summary["safety"]["fault"].as_str();
-    if fault.is_some() || a.failure.is_some() {
-        return Verdict::Retry(format!("fault {fault:?}, failure {:?}", a.failure));
+    for (name, allowed) in [("controller", &[0, 3][..]), ("plant-emulator", &[0][..])] {
+        let code = summary["processes"][name]["exit_code"].as_i64();
+        if !code.is_some_and(|c| allowed.contains(&(c as i32))) {
+            return Verdict::Fail(format!("{name} crashed (exit code {code:?}): {:?}", a.failure));
+        }
     }
-    if a.covered * 100 < a.offline * 95 {
-        return Verdict::Retry(format!(
+    let fault = summary["safety"]["fault"].as_str();
+    let problem = if fault.is_some() || a.failure.is_some() {
+        Some(format!("fault {fault:?}, failure {:?}", a.failure))
+    } else if a.covered * 100 < a.offline * 95 {
+        Some(format!(
             "covered {} cycles of the ellipse, offline {}",
             a.covered, a.offline
-        ));
+        ))
+    } else {
+        None
+    };
+    match (problem, stall(summary)) {
+        (None, _) => Verdict::Use,
+        (Some(p), Some(s)) => Verdict::Retry(format!("{p}; {s}")),
+        (Some(p), None) => Verdict::Fail(p),
     }
-    Verdict::Use
 }
 
 #[test]

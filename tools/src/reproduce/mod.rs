@@ -41,6 +41,9 @@ pub struct Reproduction {
     pub suresh: Option<suresh::SureshResult>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub reedman: Option<reedman::ReedmanResult>,
+    /// Every run through the daemons, each attempt with why it was retried (`--hil` only).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub hil_attempts: Vec<runner::HilAttempt>,
 }
 
 /// Runs the experiments into `out` and writes `reproduction.json` there.
@@ -60,6 +63,7 @@ pub fn reproduce(which: Which, out: &Path, hil: bool) -> Result<Reproduction, To
         reedman: matches!(which, Which::Reedman | Which::All)
             .then(|| reedman::reproduce(out, hil))
             .transpose()?,
+        hil_attempts: runner::take_attempts(),
     };
     let text = serde_json::to_string_pretty(&r).map_err(|e| ToolError::File {
         file: "reproduction.json".to_string(),

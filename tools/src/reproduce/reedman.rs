@@ -290,23 +290,8 @@ fn hil_run(s: &Scenario, dir: &Path) -> Result<HilResult, ToolError> {
         file: input.display().to_string(),
         reason: e.to_string(),
     })?;
-    // A run cut short by a latched fault after a host stall measures nothing: retry.
-    let mut failure = None;
-    for attempt in 1..=super::runner::HIL_ATTEMPTS {
-        let outcome = crate::launcher::run(&crate::launcher::RunRequest {
-            scenario: Some(input.clone()),
-            duration_s: None,
-            out: Some(dir.to_path_buf()),
-        })?;
-        failure = outcome.failure;
-        match &failure {
-            None => break,
-            Some(f) => eprintln!("armloop: reedman HIL attempt {attempt}: {f}"),
-        }
-    }
-    if let Some(f) = failure {
-        return Err(ToolError::RunFailed(format!("reedman HIL run: {f}")));
-    }
+    // A run cut short by a latched fault after a host stall measures nothing: retry, recorded.
+    super::runner::run_hil("reedman-pointer", &input, dir)?;
     let rows = super::rows::read(dir)?;
     let (circle, _) = circle_of(&s)?;
     let mut max_e: f64 = 0.0;
