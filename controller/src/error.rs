@@ -29,6 +29,12 @@ pub enum ControllerError {
     /// A run-folder file could not be written.
     #[error("{file}: cannot write: {reason}")]
     Output { file: String, reason: String },
+    /// A fault-injection flag against a plant that is not the emulator (finding 12).
+    #[error("fault injection ({flags}) refused: the plant serving this arm is {plant}, not the emulator (role `plant-emulator`); injection is for emulated arms only")]
+    InjectionRefused { flags: String, plant: String },
+    /// The real-time loop panicked; the arm was sent BRAKE (finding 7).
+    #[error("the real-time loop panicked: {message}; BRAKE was sent to the plant")]
+    Panicked { message: String },
     /// The run ended on a latched safety fault.
     #[error("safety fault latched: {kind}: {reason}")]
     Fault { kind: String, reason: String },

@@ -2,7 +2,7 @@
 
 use armloop_rt::alloc_guard::CountingAllocator;
 use clap::Parser;
-use controller::runtime::{run_controller_with, FaultInjection};
+use controller::runtime::{run_controller_with, FaultInjection, PanicSite};
 use controller::ControllerError;
 use scenarios::Scenario;
 use std::path::PathBuf;
@@ -30,7 +30,17 @@ struct Cli {
     /// Fault injection: from this cycle on, send commands with a NaN torque.
     #[arg(long, hide = true)]
     inject_nan_command_after: Option<u64>,
+    /// Fault injection: panic once this many cycles ran (where `--inject-panic-in` says).
+    #[arg(long, hide = true)]
+    inject_panic_after: Option<u64>,
+    /// Fault injection: where the panic happens (`loop`: the real-time loop; `thread`: a
+    /// thread of its own).
+    #[arg(long, hide = true, value_enum, default_value_t = PanicSite::Loop)]
+    inject_panic_in: PanicSite,
 }
+
+/// The exit code of a controller that panicked (and sent BRAKE on its way out).
+const EXIT_PANICKED: u8 = 4;
 
 fn run(cli: Cli) -> Result<bool, ControllerError> {
     let (scenario, file) = match &cli.scenario {
@@ -41,9 +51,13 @@ fn run(cli: Cli) -> Result<bool, ControllerError> {
         ),
     };
     let stop = armloop_rt::install_termination_flag()?;
+    // A panic on any thread raises `stop`: the loop leaves through its brake commands.
+    armloop_rt::install_panic_guard("controller", &stop);
     let inject = FaultInjection {
         nan_command_after_cycles: cli.inject_nan_command_after,
         rearm: cli.rearm,
+        panic_after_cycles: cli.inject_panic_after,
+        panic_in: cli.inject_panic_in,
     };
     let report = run_controller_with(&scenario, &file, cli.out.as_deref(), &stop, &inject)?;
     if let Some(dir) = &cli.out {
@@ -68,12 +82,23 @@ fn main() -> ExitCode {
     armloop_rt::alloc_guard::abort_on_rt_heap_allocation(
         std::env::var_os("ARMLOOP_ABORT_ON_RT_ALLOC").is_some(),
     );
-    match run(Cli::parse()) {
-        Ok(true) => ExitCode::SUCCESS,
-        Ok(false) => ExitCode::from(3),
-        Err(e) => {
+    let cli = Cli::parse();
+    let result = std::panic::catch_unwind(|| run(cli));
+    if armloop_rt::panicked() {
+        // The panic hook printed what and where; the loop (or the unwinding) sent BRAKE.
+        if let Ok(Err(e)) = &result {
+            eprintln!("controller: {e}");
+        }
+        eprintln!("controller: exiting after a panic; the arm was sent BRAKE");
+        return ExitCode::from(EXIT_PANICKED);
+    }
+    match result {
+        Ok(Ok(true)) => ExitCode::SUCCESS,
+        Ok(Ok(false)) => ExitCode::from(3),
+        Ok(Err(e)) => {
             eprintln!("controller: error: {e}");
             ExitCode::from(2)
         }
+        Err(_) => ExitCode::from(EXIT_PANICKED),
     }
 }

@@ -40,6 +40,7 @@
 //! a fatal one safe-stops the hardware and ends the driver.
 
 use crate::error::HwError;
+use crate::options::BackendKind;
 use ipc_types::CommandMode;
 
 /// Bits of [`Capabilities::sensors`]: which sensors the hardware has.
@@ -209,6 +210,12 @@ pub trait Hardware {
     /// Brake / zero torque. Called on command timeout, invalid commands, shutdown and panic;
     /// idempotent, must not fail.
     fn safe_stop(&mut self);
+
+    /// What this backend drives; only an [`BackendKind::Emulated`] one takes fault injection.
+    /// The default is real, so a backend that does not say refuses injection.
+    fn backend_kind(&self) -> BackendKind {
+        BackendKind::Real
+    }
 }
 
 /// A boxed backend is a backend (a plant chosen at run time, `Box<dyn …>`, runs through the
@@ -240,5 +247,45 @@ impl<H: Hardware + ?Sized> Hardware for Box<H> {
 
     fn safe_stop(&mut self) {
         (**self).safe_stop();
+    }
+
+    fn backend_kind(&self) -> BackendKind {
+        (**self).backend_kind()
+    }
+}
+
+/// A borrowed backend is a backend (the plant binary keeps ownership of its plant, to read
+/// its truth after the loop; every call forwards, nothing allocates).
+impl<H: Hardware + ?Sized> Hardware for &mut H {
+    fn capabilities(&self) -> Capabilities {
+        (**self).capabilities()
+    }
+
+    fn configure(&mut self) -> Result<(), HwError> {
+        (**self).configure()
+    }
+
+    fn activate(&mut self) -> Result<(), HwError> {
+        (**self).activate()
+    }
+
+    fn deactivate(&mut self) {
+        (**self).deactivate();
+    }
+
+    fn read(&mut self, now_ns: u64) -> Result<ReadOutcome, HwError> {
+        (**self).read(now_ns)
+    }
+
+    fn write(&mut self, actuation: &Actuation, now_ns: u64) -> Result<(), HwError> {
+        (**self).write(actuation, now_ns)
+    }
+
+    fn safe_stop(&mut self) {
+        (**self).safe_stop();
+    }
+
+    fn backend_kind(&self) -> BackendKind {
+        (**self).backend_kind()
     }
 }

@@ -27,6 +27,6 @@ pub use hardware::{
     sensors, Actuation, Capabilities, Hardware, ModeSet, ReadOutcome, Sample, SensorReading,
     AUX_LEN,
 };
-pub use options::DriverOptions;
+pub use options::{allow_injection, BackendKind, DriverOptions, InjectionRefused};
 pub use report::DriverReport;
 pub use sensor_frame::sensor_frame;

@@ -21,6 +21,9 @@ pub enum PlantError {
     /// The real-time plumbing failed.
     #[error(transparent)]
     Rt(#[from] armloop_rt::RtError),
+    /// A fault-injection flag for a backend that is not emulated (finding 12).
+    #[error(transparent)]
+    Injection(#[from] hw_driver::InjectionRefused),
     /// A replay input is malformed.
     #[error("{file}: {reason}")]
     Input { file: String, reason: String },

@@ -3,7 +3,8 @@
 
 use armloop_rt::alloc_guard::CountingAllocator;
 use clap::{Parser, Subcommand};
-use hw_driver::{run_driver_with, DriverConfig, DriverOptions, INVALID_COMMAND_LIMIT};
+use hw_driver::{run_driver_with, DriverConfig, DriverOptions, Hardware, INVALID_COMMAND_LIMIT};
+use plant_emulator::fault_injection::{FaultInjector, InjectionPlan, PlantPanicSite};
 use plant_emulator::report::{PlantReport, PlantTruth};
 use plant_emulator::{replay, PlantError};
 use scenarios::Scenario;
@@ -42,6 +43,13 @@ enum Command {
         /// Fault injection: after this many ticks the encoders report NaN.
         #[arg(long, hide = true)]
         inject_nan_sensor_after: Option<u64>,
+        /// Fault injection: panic after this many ticks (where `--inject-panic-in` says).
+        #[arg(long, hide = true)]
+        inject_panic_after: Option<u64>,
+        /// Fault injection: where the panic happens (`physics`: the plant's read on the loop
+        /// thread; `thread`: a thread of its own).
+        #[arg(long, hide = true, value_enum, default_value_t = PlantPanicSite::Physics)]
+        inject_panic_in: PlantPanicSite,
     },
     /// Integrate a torque profile offline and write the trajectory (no quantization).
     Replay {
@@ -60,11 +68,14 @@ enum Command {
     },
 }
 
+/// The exit code of a plant that panicked (its hardware safe-stopped on the way out).
+const EXIT_PANICKED: u8 = 4;
+
 fn run(
     scenario: Option<PathBuf>,
     out: Option<PathBuf>,
     max_ticks: Option<u64>,
-    inject_nan_sensor_after: Option<u64>,
+    plan: InjectionPlan,
 ) -> Result<(), PlantError> {
     let (scenario, file) = match scenario {
         Some(p) => (Scenario::load(&p)?, p.display().to_string()),
@@ -76,6 +87,8 @@ fn run(
     // A bad plant table starts nothing: checked before the loop thread exists.
     plant_emulator::registry::validate(&scenario, &file)?;
     let stop = armloop_rt::install_termination_flag()?;
+    // A panic on any thread raises `stop`: the loop leaves through its safe stop.
+    armloop_rt::install_panic_guard("plant-emulator", &stop);
     let mut hw = plant_emulator::registry::build(&scenario)?;
     let period_ns = scenario.timing.period_ns();
     let cfg = DriverConfig {
@@ -92,12 +105,30 @@ fn run(
         command_wait_ns: 0,
         hlog_dir: out.clone(),
     };
-    let report = run_driver_with(
-        plant_emulator::fault_injection::FaultInjector::new(&mut hw, inject_nan_sensor_after),
-        &cfg,
-        &stop,
-        &opts,
-    )?;
+    // The plant is wrapped in the injector only when a fault is asked for, and only an
+    // emulated backend takes one (finding 12).
+    let served = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        if plan.is_empty() {
+            Ok(run_driver_with(&mut hw, &cfg, &stop, &opts)?)
+        } else {
+            let injector = FaultInjector::new(&mut hw, plan)?;
+            plan.start_side_panic(period_ns)?;
+            Ok::<_, PlantError>(run_driver_with(injector, &cfg, &stop, &opts)?)
+        }
+    }));
+    let report = match served {
+        Ok(r) => r?,
+        Err(payload) => {
+            // The driver core safe-stopped on unwinding; once more here (idempotent), on the
+            // plant itself, so that no path out of a panic leaves torque applied.
+            hw.safe_stop();
+            eprintln!(
+                "plant-emulator: the loop panicked ({}); the hardware was safe-stopped",
+                armloop_rt::panic_message(payload.as_ref())
+            );
+            return Ok(());
+        }
+    };
     let full = PlantReport {
         source: "plant".to_string(),
         pid: std::process::id(),
@@ -132,7 +163,18 @@ fn main() -> ExitCode {
             out,
             max_ticks,
             inject_nan_sensor_after,
-        } => run(scenario, out, max_ticks, inject_nan_sensor_after),
+            inject_panic_after,
+            inject_panic_in,
+        } => run(
+            scenario,
+            out,
+            max_ticks,
+            InjectionPlan {
+                nan_sensor_after_reads: inject_nan_sensor_after,
+                panic_after_ticks: inject_panic_after,
+                panic_in: inject_panic_in,
+            },
+        ),
         Command::Replay {
             arm,
             torques,
@@ -146,6 +188,15 @@ fn main() -> ExitCode {
             replay::write_trajectory(&out, &states)
         })(),
     };
+    if armloop_rt::panicked() {
+        // A panic on another thread stopped the loop through its safe stop (or the loop's
+        // own panic unwound through the driver core's); the hook printed what and where.
+        if let Err(e) = &result {
+            eprintln!("plant-emulator: error: {e}");
+        }
+        eprintln!("plant-emulator: exiting after a panic; the hardware was safe-stopped");
+        return ExitCode::from(EXIT_PANICKED);
+    }
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {

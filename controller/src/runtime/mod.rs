@@ -7,7 +7,7 @@ mod inject;
 mod run_loop;
 mod setup;
 
-pub use inject::FaultInjection;
+pub use inject::{FaultInjection, PanicSite, EMULATOR_ROLE};
 
 use crate::cycle::ControllerCycle;
 use crate::error::ControllerError;
@@ -91,22 +91,29 @@ pub fn run_controller_with(
     let duration_s = run_duration_s(scenario, &cycle);
     let total_cycles = (duration_s * 1e9 / period_ns as f64).round() as u64;
     let mut d = setup::set_up(scenario, &mut cycle, out, stop, inject)?;
-    let end = run_loop::run_loop(&mut d, &mut cycle, total_cycles, stop, inject);
-    report(scenario, &cycle, d, &end, out, duration_s)
+    // No injected fault before the plant is known to be the emulator (finding 12).
+    inject.check_plant(&scenario.arm_name, d.peer.pid())?;
+    inject.start_side_panic(period_ns)?;
+    // A panic in the loop (the law, the cycle, a channel) unwinds to here: the arm gets its
+    // BRAKE commands as on any other way out, then the daemon reports the panic (finding 7).
+    let mut sequence = 0u64;
+    let ended = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        run_loop::run_loop(&mut d, &mut cycle, total_cycles, stop, inject, &mut sequence)
+    }));
+    match ended {
+        Ok(end) => report(scenario, &cycle, d, &end, out, duration_s),
+        Err(payload) => {
+            brake_tail(&mut d, sequence);
+            Err(ControllerError::Panicked {
+                message: armloop_rt::panic_message(payload.as_ref()),
+            })
+        }
+    }
 }
 
-/// Leaves the arm braked (a few BRAKE commands on the schedule), finishes the telemetry file
-/// and assembles the report.
-fn report(
-    scenario: &Scenario,
-    cycle: &ControllerCycle,
-    mut d: setup::Daemon,
-    end: &run_loop::LoopEnd,
-    out: Option<&Path>,
-    duration_s: f64,
-) -> Result<ControllerReport, ControllerError> {
-    let period_ns = scenario.timing.period_ns();
-    let mut sequence = end.sequence;
+/// Leaves the arm braked: [`STOP_CYCLES`] BRAKE commands on the schedule, numbered on from
+/// `sequence`; returns the last sequence number sent.
+fn brake_tail(d: &mut setup::Daemon, mut sequence: u64) -> u64 {
     for _ in 0..STOP_CYCLES {
         if d.ticker.wait_next(&mut d.clock).is_none() {
             continue;
@@ -124,6 +131,21 @@ fn report(
             t.command_sent();
         }
     }
+    sequence
+}
+
+/// Leaves the arm braked ([`brake_tail`]), finishes the telemetry file and assembles the
+/// report.
+fn report(
+    scenario: &Scenario,
+    cycle: &ControllerCycle,
+    mut d: setup::Daemon,
+    end: &run_loop::LoopEnd,
+    out: Option<&Path>,
+    duration_s: f64,
+) -> Result<ControllerReport, ControllerError> {
+    let period_ns = scenario.timing.period_ns();
+    let sequence = brake_tail(&mut d, end.sequence);
     let telemetry_dropped = d.sink.dropped;
     let written = d
         .writer

@@ -29,15 +29,17 @@ pub(crate) struct LoopEnd {
     pub pool_high_water: u64,
 }
 
-/// Runs `cycle` for up to `total_cycles` releases, until `stop` or a fault that reached the brake.
+/// Runs `cycle` for up to `total_cycles` releases, until `stop` or a fault that reached the
+/// brake. `sequence` is the last command's sequence number, kept current so that a panic's
+/// brake commands (`super::brake_tail`) number on from it.
 pub(crate) fn run_loop(
     d: &mut Daemon,
     cycle: &mut ControllerCycle,
     total_cycles: u64,
     stop: &TerminationFlag,
     inject: &FaultInjection,
+    sequence: &mut u64,
 ) -> LoopEnd {
-    let mut sequence = 0u64;
     let mut cycles = 0u64;
     let mut sensor_frames = 0u64;
     let mut command_frames_lost = 0u64;
@@ -84,8 +86,8 @@ pub(crate) fn run_loop(
             let t_s = (release.release_ns - d.t0) as f64 * 1e-9;
             let out = cycle.step(t_s, read_ns, newest.as_ref(), &mut d.events);
             // 3. Publish the command.
-            sequence += 1;
-            let mut cmd = out.command(sequence, release.woke_ns);
+            *sequence += 1;
+            let mut cmd = out.command(*sequence, release.woke_ns);
             cmd.header.sender_pid = d.my_pid;
             inject.on_command(cycles, &out, &mut cmd);
             cmd.header.publish_time_ns = d.clock.now_ns();
@@ -111,7 +113,7 @@ pub(crate) fn run_loop(
                 command_frames_lost = f.command_frames_lost;
             }
             let mut tf = out.telemetry(t_s, release.index, release.release_ns);
-            tf.header.sequence = sequence;
+            tf.header.sequence = *sequence;
             tf.header.sample_time_ns = release.woke_ns;
             tf.header.publish_time_ns = published_ns;
             tf.wakeup_latency_ns = release.wakeup_latency_ns();
@@ -130,7 +132,7 @@ pub(crate) fn run_loop(
     let after = rt_alloc_stats();
     LoopEnd {
         reason,
-        sequence,
+        sequence: *sequence,
         cycles,
         sensor_frames,
         command_frames_lost,

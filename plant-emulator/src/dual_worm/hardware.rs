@@ -153,6 +153,11 @@ const RIG_SENSORS: u32 =
     sensors::JOINT_TORQUE | sensors::MOTOR_CURRENT | sensors::HANDLE_FORCE | sensors::DEADMAN;
 
 impl Hardware for DualWormEmulator {
+    fn backend_kind(&self) -> hw_driver::BackendKind {
+        // A software model: fault injection is allowed (finding 12).
+        hw_driver::BackendKind::Emulated
+    }
+
     fn capabilities(&self) -> Capabilities {
         Capabilities {
             modes: ModeSet::only(CommandMode::MotorTorque),

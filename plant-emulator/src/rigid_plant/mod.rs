@@ -160,6 +160,11 @@ impl<D: Drive> RigidPlant<D> {
 }
 
 impl<D: Drive> Hardware for RigidPlant<D> {
+    fn backend_kind(&self) -> hw_driver::BackendKind {
+        // A software model: fault injection is allowed (finding 12).
+        hw_driver::BackendKind::Emulated
+    }
+
     fn capabilities(&self) -> Capabilities {
         let mut present = 0;
         if self.velocity_sensor {
