@@ -90,12 +90,19 @@ fn f11_sigint_to_the_launchers_group_reaches_only_the_launcher_which_stops_the_c
     let p = read_json(&run_dir.join("plant-report.json"));
     assert_eq!(c["end_reason"], "terminated", "{text}");
     assert_eq!(p["driver"]["end_reason"], "terminated", "{text}");
-    // Controller first: the plant was still serving when the controller's process ended (it
-    // latched command_stale on the controller's exit) and was stopped only afterwards.
-    let ev = events(&p, "driver.events");
+    // Controller first: the plant was still serving while the controller sent its last
+    // commands (the brake commands of its way out): it took every command the controller
+    // sent, and served braked ticks afterwards. Stopped at once, the plant ends within a tick
+    // of the signal and misses the brake commands the controller sends over its next 5 ms.
+    let sent = num(&c, "ipc.command_frames");
+    let taken = num(&p, "driver.command_frames") + num(&p, "driver.command_frames_lost");
     assert!(
-        ev.iter().any(|e| e.1 == "command_stale"),
-        "the plant never saw the controller go before its own stop (both stopped at once): {ev:?}\n{text}"
+        taken >= sent,
+        "the plant stopped before the controller's last commands: it took {taken} of {sent}\n{text}"
+    );
+    assert!(
+        num(&p, "driver.braked_ticks") > 0.0,
+        "the plant served no braked tick after the controller's brake commands"
     );
 }
 

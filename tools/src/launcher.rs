@@ -217,11 +217,10 @@ pub fn run(req: &RunRequest) -> Result<RunOutcome, ToolError> {
         std::thread::sleep(Duration::from_millis(5));
     };
     if plant_status.is_none() {
-        if !ctl_status.is_some_and(|s| s.success()) {
-            // The controller died or failed: let the plant's own watchdog brake and record it
-            // (its pidfd sees the controller exit at once) before it is asked to stop.
-            std::thread::sleep(Duration::from_millis(100));
-        }
+        // Controller first, whichever way it ended: let the plant's own watchdog latch its
+        // brake on the controller's exit and record it (its pidfd sees the exit at once)
+        // before it is asked to stop, so the plant's report shows the order.
+        std::thread::sleep(Duration::from_millis(100));
         signal(&plant, libc::SIGTERM);
         plant_status = reap(&mut plant, Duration::from_secs(5));
     }
