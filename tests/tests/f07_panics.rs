@@ -51,6 +51,7 @@ fn f07_a_controller_panic_brakes_the_plant_within_its_timeout_and_exits_naming_t
             .args(["--inject-panic-after", "1500", "--inject-panic-in", site])
             .output()
             .unwrap();
+        let ctl_gone_ns = monotonic_ns();
         plant.stop();
         let stderr = String::from_utf8_lossy(&ctl.stderr);
         assert_eq!(
@@ -69,19 +70,24 @@ fn f07_a_controller_panic_brakes_the_plant_within_its_timeout_and_exits_naming_t
             num(&p, "driver.braked_ticks") > 0.0,
             "{site}: the plant did not brake"
         );
-        // The controller's process ended after the panic: the plant latches at once (pidfd),
-        // and in any case within its command timeout.
-        let ev = events(&p, "driver.events");
-        let stale = ev
-            .iter()
-            .find(|e| e.1 == "command_stale")
-            .unwrap_or_else(|| panic!("{site}: the plant reported no stop: {ev:?}"));
-        let after_ms = (stale.0 as f64 - at as f64) / 1e6;
+        // The plant brakes on the controller's BRAKE commands after the panic, and at the
+        // latest when the controller's process ends (pidfd; an already braked drive latches
+        // that silently): the controller was gone within the plant's command timeout.
         let timeout_ms = num(&p, "driver.command_timeout_ns") / 1e6;
+        let gone_ms = (ctl_gone_ns as f64 - at as f64) / 1e6;
         assert!(
-            (0.0..=timeout_ms).contains(&after_ms),
-            "{site}: the plant latched {after_ms:.3} ms after the panic (timeout {timeout_ms} ms)"
+            gone_ms <= timeout_ms,
+            "{site}: the controller ended {gone_ms:.3} ms after its panic (plant timeout {timeout_ms} ms)"
         );
+        // Had the drive still been running, it reports the stop, also within the timeout.
+        let ev = events(&p, "driver.events");
+        if let Some(stale) = ev.iter().find(|e| e.1 == "command_stale") {
+            let after_ms = (stale.0 as f64 - at as f64) / 1e6;
+            assert!(
+                (0.0..=timeout_ms).contains(&after_ms),
+                "{site}: the plant latched {after_ms:.3} ms after the panic (timeout {timeout_ms} ms)"
+            );
+        }
     }
 }
 
