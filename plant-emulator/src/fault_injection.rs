@@ -110,7 +110,11 @@ impl<H: Hardware + ?Sized> Hardware for FaultInjector<'_, H> {
         let mut outcome = self.inner.read(now_ns)?;
         if let ReadOutcome::Sample(s) = &mut outcome {
             self.reads += 1;
-            if self.plan.nan_sensor_after_reads.is_some_and(|n| self.reads > n) {
+            if self
+                .plan
+                .nan_sensor_after_reads
+                .is_some_and(|n| self.reads > n)
+            {
                 s.reading.q[0] = f64::NAN;
             }
         }

@@ -15,8 +15,8 @@
 //! `ARMLOOP_ABORT_ON_RT_ALLOC` would turn into an abort, skipping every safe stop).
 
 use crate::alloc_guard::RtSection;
-use crate::signals::TerminationFlag;
 use crate::clock::MonotonicClock;
+use crate::signals::TerminationFlag;
 use std::sync::atomic::{AtomicBool, Ordering};
 
 static PANICKED: AtomicBool = AtomicBool::new(false);

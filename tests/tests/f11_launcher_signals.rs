@@ -60,8 +60,7 @@ fn start_launcher(name: &str, arm: &str, seconds: &str) -> (Child, PathBuf) {
 }
 
 #[test]
-fn f11_sigint_to_the_launchers_group_reaches_only_the_launcher_which_stops_the_controller_first(
-) {
+fn f11_sigint_to_the_launchers_group_reaches_only_the_launcher_which_stops_the_controller_first() {
     let _s = serial();
     let (child, run_dir) = start_launcher("f11_sigint", "f11-sigint", "20");
     let launcher = child.id();

@@ -82,7 +82,10 @@ fn judge(a: &Attempt) -> Verdict {
     for (name, allowed) in [("controller", &[0, 3][..]), ("plant-emulator", &[0][..])] {
         let code = summary["processes"][name]["exit_code"].as_i64();
         if !code.is_some_and(|c| allowed.contains(&(c as i32))) {
-            return Verdict::Fail(format!("{name} crashed (exit code {code:?}): {:?}", a.failure));
+            return Verdict::Fail(format!(
+                "{name} crashed (exit code {code:?}): {:?}",
+                a.failure
+            ));
         }
     }
     let fault = summary["safety"]["fault"].as_str();
@@ -147,11 +150,7 @@ fn f16_hil_and_offline_tracking_means_and_stds_agree() {
                 o.summary.map(|s| serde_json::to_value(s).unwrap()),
             ),
         };
-        let covered = if summary.is_some() {
-            stats(&dir).2
-        } else {
-            0
-        };
+        let covered = if summary.is_some() { stats(&dir).2 } else { 0 };
         let a = Attempt {
             launch_error,
             failure,
@@ -213,7 +212,12 @@ fn median(v: &mut [f64]) -> f64 {
 }
 
 /// A summary as the launcher writes it, with the given fault, exit codes and host latencies.
-fn summary(fault: Option<&str>, ctl_exit: i32, plant_exit: i32, wakeup_max_us: f64) -> serde_json::Value {
+fn summary(
+    fault: Option<&str>,
+    ctl_exit: i32,
+    plant_exit: i32,
+    wakeup_max_us: f64,
+) -> serde_json::Value {
     serde_json::json!({
         "safety": { "fault": fault },
         "timing": {

@@ -21,8 +21,8 @@ use controller::ControllerReport;
 use plant_emulator::report::PlantReport;
 use scenarios::Scenario;
 use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
 use std::os::unix::process::CommandExt;
+use std::path::{Path, PathBuf};
 use std::process::{Child, Command, ExitStatus, Stdio};
 use std::time::{Duration, Instant};
 
@@ -82,23 +82,31 @@ fn spawn(bin: &Path, args: &[&str], log: &Path) -> Result<Child, ToolError> {
     // SAFETY: between fork and exec only async-signal-safe calls (prctl, getppid, kill).
     unsafe {
         cmd.pre_exec(move || {
-            if libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGTERM as libc::c_ulong, 0, 0, 0) != 0 {
+            if libc::prctl(
+                libc::PR_SET_PDEATHSIG,
+                libc::SIGTERM as libc::c_ulong,
+                0,
+                0,
+                0,
+            ) != 0
+            {
                 return Err(std::io::Error::last_os_error());
             }
             // The launcher may have died between fork and prctl: then no signal would come,
             // so do not start at all (SIGTERM to ourselves would only meet the launcher's
             // inherited handler here, before exec).
             if libc::getppid() != launcher {
-                return Err(std::io::Error::other("the launcher died while starting a daemon"));
+                return Err(std::io::Error::other(
+                    "the launcher died while starting a daemon",
+                ));
             }
             Ok(())
         });
     }
-    cmd.spawn()
-        .map_err(|e| ToolError::Spawn {
-            name,
-            reason: e.to_string(),
-        })
+    cmd.spawn().map_err(|e| ToolError::Spawn {
+        name,
+        reason: e.to_string(),
+    })
 }
 
 fn signal(child: &Child, sig: libc::c_int) {

@@ -98,7 +98,14 @@ pub fn run_controller_with(
     // BRAKE commands as on any other way out, then the daemon reports the panic (finding 7).
     let mut sequence = 0u64;
     let ended = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-        run_loop::run_loop(&mut d, &mut cycle, total_cycles, stop, inject, &mut sequence)
+        run_loop::run_loop(
+            &mut d,
+            &mut cycle,
+            total_cycles,
+            stop,
+            inject,
+            &mut sequence,
+        )
     }));
     match ended {
         Ok(end) => report(scenario, &cycle, d, &end, out, duration_s),
