@@ -1,5 +1,6 @@
 //! Helpers for the integration tests in `tests/tests/`: build and locate the real binaries,
-//! run the tests one at a time (they share the host's iceoryx2 namespace and its two CPUs),
+//! run the tests one at a time (they share the host's two CPUs), give each test its own
+//! iceoryx2 root (`ARMLOOP_IPC_ROOT`, so that tests never meet each other or a running arm),
 //! scratch folders and JSON reading.
 
 use std::fs::File;
@@ -46,7 +47,9 @@ pub fn bin(name: &str) -> PathBuf {
 /// threads and test processes (cargo test, nextest) alike.
 pub struct Serial(#[allow(dead_code)] File);
 
-/// Takes the integration-test lock (blocks until the previous test released it).
+/// Takes the integration-test lock (blocks until the previous test released it), then points
+/// this test process's `ARMLOOP_IPC_ROOT` at a fresh private root named after the test (the
+/// libtest thread's name), so that every daemon and tool the test starts inherits it.
 pub fn serial() -> Serial {
     let path = target_dir().join("armloop-integration.lock");
     let _ = std::fs::create_dir_all(target_dir());
@@ -54,7 +57,55 @@ pub fn serial() -> Serial {
     // SAFETY: flock on a file descriptor we own; released when the file is closed.
     let rc = unsafe { libc::flock(f.as_raw_fd(), libc::LOCK_EX) };
     assert_eq!(rc, 0, "flock failed");
+    let test = std::thread::current().name().unwrap_or("main").to_string();
+    let root = private_ipc_root(&format!("{}:{test}", workspace_root().display()));
+    // The other test threads of this process wait in `serial` (the lock above) or start no
+    // daemon, so none reads the variable while it changes.
+    std::env::set_var(IPC_ROOT_ENV, &root);
     Serial(f)
+}
+
+/// The environment variable every armloop process reads its iceoryx2 root from.
+pub const IPC_ROOT_ENV: &str = "ARMLOOP_IPC_ROOT";
+
+/// Where the tests' private iceoryx2 roots live: short, because iceoryx2 puts unix sockets
+/// into the root and their paths must fit 108 bytes.
+pub const PRIVATE_ROOTS: &str = "/tmp/armloop-t";
+
+/// A fresh (absent) private iceoryx2 root for `key`: `/tmp/armloop-t/<hash>/`, whose parent
+/// exists (root-or-own, mode 0755). A previous root of the same key is removed, with its
+/// shared-memory segments.
+pub fn private_ipc_root(key: &str) -> PathBuf {
+    use std::os::unix::fs::PermissionsExt;
+    let _ = std::fs::create_dir_all(PRIVATE_ROOTS);
+    let _ = std::fs::set_permissions(PRIVATE_ROOTS, std::fs::Permissions::from_mode(0o755));
+    let root = Path::new(PRIVATE_ROOTS).join(format!("{:08x}", fnv32(key)));
+    remove_ipc_root(&root);
+    root
+}
+
+/// FNV-1a, 32 bit: a short stable name (not a security measure).
+fn fnv32(s: &str) -> u32 {
+    let mut h: u32 = 0x811c_9dc5;
+    for b in s.bytes() {
+        h ^= u32::from(b);
+        h = h.wrapping_mul(0x0100_0193);
+    }
+    h
+}
+
+/// Removes an iceoryx2 root and the shared-memory segments iceoryx2 made for it.
+pub fn remove_ipc_root(root: &Path) {
+    let _ = std::fs::remove_dir_all(root);
+    // The prefix iceoryx2's files of this root carry (ipc_types::ipc_prefix).
+    let prefix = format!("armloop_{:08x}_", fnv32(&format!("{}/", root.display())));
+    if let Ok(entries) = std::fs::read_dir("/dev/shm") {
+        for e in entries.flatten() {
+            if e.file_name().to_string_lossy().starts_with(&prefix) {
+                let _ = std::fs::remove_file(e.path());
+            }
+        }
+    }
 }
 
 /// A fresh, empty scratch folder under the target dir, named after the test.
@@ -255,4 +306,80 @@ impl Drop for Daemon {
             self.stop();
         }
     }
+}
+
+/// `plant-emulator run` of `scenario` into `out` (not yet started; stderr piped).
+pub fn plant_command(scenario: &Path, out: &Path) -> Command {
+    std::fs::create_dir_all(out).expect("cannot create the plant's out folder");
+    let mut c = Command::new(bin("plant-emulator"));
+    c.arg("run")
+        .arg("--scenario")
+        .arg(scenario)
+        .arg("--out")
+        .arg(out)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped());
+    c
+}
+
+/// `controller` of `scenario` into `out` (not yet started; stderr piped).
+pub fn controller_command(scenario: &Path, out: &Path) -> Command {
+    std::fs::create_dir_all(out).expect("cannot create the controller's out folder");
+    let mut c = Command::new(bin("controller"));
+    c.arg("--scenario")
+        .arg(scenario)
+        .arg("--out")
+        .arg(out)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped());
+    c
+}
+
+/// Starts `cmd` and expects it to refuse to start: `Ok(stderr)` if it exited non-zero within
+/// `within`; `Err(what happened)` if it exited 0 or was still running (then it is killed).
+pub fn refused_at_start(mut cmd: Command, within: std::time::Duration) -> Result<String, String> {
+    use std::io::Read;
+    let mut child = cmd.spawn().expect("cannot start the daemon");
+    let start = std::time::Instant::now();
+    let status = loop {
+        if let Ok(Some(st)) = child.try_wait() {
+            break Some(st);
+        }
+        if start.elapsed() > within {
+            break None;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    };
+    if status.is_none() {
+        kill(child.id(), libc::SIGTERM);
+        std::thread::sleep(std::time::Duration::from_millis(500));
+        kill(child.id(), libc::SIGKILL);
+        let _ = child.wait();
+    }
+    let mut stderr = String::new();
+    if let Some(mut e) = child.stderr.take() {
+        let _ = e.read_to_string(&mut stderr);
+    }
+    match status {
+        Some(st) if !st.success() => Ok(stderr),
+        Some(st) => Err(format!("it exited with {st}; stderr:\n{stderr}")),
+        None => Err(format!(
+            "it was still running after {within:?} (it started); stderr:\n{stderr}"
+        )),
+    }
+}
+
+/// The iceoryx2 configuration armloop's processes use, for a test's own ports.
+pub fn armloop_ipc_config() -> ipc_types::iceoryx2::config::Config {
+    // The code before the access model builds it in ipc_types::service: prefix `armloop_`,
+    // iceoryx2's default root (ARMLOOP_IPC_ROOT is not read).
+    use ipc_types::iceoryx2::prelude::SemanticString;
+    let mut c = ipc_types::iceoryx2::config::Config::default();
+    c.global.prefix = ipc_types::iceoryx2::prelude::FileName::new(b"armloop_").unwrap();
+    c
+}
+
+/// The file-name prefix of iceoryx2's files for `root`.
+pub fn ipc_prefix_of(_root: &str) -> String {
+    "armloop_".to_string()
 }
