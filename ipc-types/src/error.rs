@@ -35,6 +35,25 @@ pub enum IpcError {
     /// iceoryx2 refused to create the node.
     #[error("IpcError::NodeCreation: cannot create iceoryx2 node `{node}`: {reason}")]
     NodeCreation { node: String, reason: String },
+    /// `ARMLOOP_IPC_ROOT` names no usable root.
+    #[error("IpcError::IpcRootInvalid: the iceoryx2 root `{path}` (ARMLOOP_IPC_ROOT) is not usable: {reason}")]
+    IpcRootInvalid { path: String, reason: String },
+    /// The root, something under it or one of its shared-memory segments breaks the access model.
+    #[error("IpcError::IpcRootUnsafe: refusing to start: {path} {problem}. Fix: {fix}")]
+    IpcRootUnsafe {
+        path: String,
+        problem: String,
+        fix: String,
+    },
+    /// An existing service was created with other settings than armloop's (iceoryx2 takes the
+    /// limits asked for on open as minimums, so it would have been accepted).
+    #[error("IpcError::ServiceMismatch: service `{service}` exists with {setting} = found {found}, expected {expected}: another program (a misconfigured tool, another build) created it. Fix: stop the program that created it (`armloop doctor` lists armloop's iceoryx2 nodes; iceoryx2 removes a service when its last user ends, `armloop doctor --clean-nodes` cleans up after killed ones), or use another arm_name")]
+    ServiceMismatch {
+        service: String,
+        setting: &'static str,
+        found: String,
+        expected: String,
+    },
     /// iceoryx2 refused to open or create a service.
     #[error("IpcError::ServiceOpen: cannot open service `{service}`: {reason}")]
     ServiceOpen { service: String, reason: String },

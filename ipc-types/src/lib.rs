@@ -1,5 +1,6 @@
 //! The wire contract between a controller and a plant (emulator or real driver): frame types,
-//! service names, the one agreed service configuration, and frame validation.
+//! service names, the one agreed service configuration (checked on open), the iceoryx2 root and
+//! its access model, and frame validation.
 //!
 //! Every frame is `#[repr(C)]`, `Copy`, fixed-size and zero-copy sendable through iceoryx2
 //! shared memory. All quantities are SI (rad, rad/s, N m, A, N, s) and angles are in
@@ -11,6 +12,7 @@ mod event;
 mod frames;
 mod header;
 mod peers;
+mod root;
 mod service;
 mod validate;
 
@@ -21,9 +23,13 @@ pub use frames::{
 };
 pub use header::{FrameHeader, PROTOCOL_VERSION};
 pub use peers::{cleanup_dead_nodes, list_nodes, live_peers, PeerNode};
+pub use root::{
+    check_ipc_root, check_root_at, ipc_prefix, ipc_root, private_root_name, DEFAULT_ROOT,
+    MAX_ROOT_LEN, ROOT_ENV,
+};
 pub use service::{
-    arm_name_ok, create_node, open_service, service_name, validate_arm_name, ArmChannels, Frame,
-    ServiceKind, ARM_NAME_RULE, DEFAULT_ARM,
+    arm_name_ok, armloop_config, create_node, open_service, service_name, validate_arm_name,
+    ArmChannels, Frame, ServiceKind, ARM_NAME_RULE, DEFAULT_ARM,
 };
 pub use service::{event_service_name, open_event, EventKind};
 pub use validate::limits;

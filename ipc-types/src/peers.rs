@@ -27,10 +27,14 @@ impl PeerNode {
     }
 }
 
-/// Every armloop node on this host (alive or dead), from iceoryx2's node registry.
+/// Every armloop node under this process's root (alive or dead), from iceoryx2's node
+/// registry; none if the root setting is unusable (creating a node reports why).
 pub fn list_nodes() -> Vec<PeerNode> {
     let mut out = Vec::new();
-    let _ = Node::<ipc::Service>::list(&armloop_config(), |state| {
+    let Ok(config) = armloop_config() else {
+        return out;
+    };
+    let _ = Node::<ipc::Service>::list(&config, |state| {
         let (view_details, alive) = match &state {
             NodeState::Alive(v) => (v.details().clone(), true),
             NodeState::Dead(v) => (v.details().clone(), false),
@@ -60,7 +64,10 @@ pub fn live_peers(arm: &str, role: &str) -> Vec<PeerNode> {
 /// Removes the resources of every dead armloop node. Returns (cleaned, failed).
 pub fn cleanup_dead_nodes() -> (u64, u64) {
     let (mut cleaned, mut failed) = (0u64, 0u64);
-    let _ = Node::<ipc::Service>::list(&armloop_config(), |state| {
+    let Ok(config) = armloop_config() else {
+        return (cleaned, failed);
+    };
+    let _ = Node::<ipc::Service>::list(&config, |state| {
         if let NodeState::Dead(view) = state {
             match view.try_remove_stale_resources() {
                 Ok(_) => cleaned += 1,

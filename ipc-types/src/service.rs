@@ -5,16 +5,23 @@
 //!  hil/<arm>/command    CommandFrame    exactly 1 publisher (the controller)
 //!  hil/<arm>/telemetry  TelemetryFrame  lossy, many subscribers
 //! ```
-//! Every process opens its services through [`open_service`], so a mismatch of settings
-//! between processes cannot happen, and a second controller or driver is refused
-//! (`ExceedsMaxSupportedPublishers`) instead of being mixed in.
+//! Every process opens its services through [`open_service`] / [`open_event`], which check the
+//! static configuration of what they opened against the agreed one: iceoryx2 0.10 takes the
+//! limits asked for on *open* as minimums, so a service another program created with room for
+//! two publishers would otherwise be accepted, and "exactly one publisher" would not hold. With
+//! the check, a second controller or driver is refused (`ExceedsMaxSupportedPublishers`)
+//! instead of being mixed in, and a service made with other settings is refused by name.
+//! Every process also uses the one root and prefix of [`armloop_config`] (crate::root).
 
 use crate::error::IpcError;
 use crate::frames::{CommandFrame, SensorFrame, TelemetryFrame};
+use crate::root::{check_ipc_root, ipc_prefix, ipc_root};
 use iceoryx2::config::Config;
 use iceoryx2::node::{Node, NodeBuilder};
 use iceoryx2::prelude::{ipc, FileName, NodeName, SemanticString, ServiceName, SignalHandlingMode};
 use iceoryx2::service::port_factory::publish_subscribe::PortFactory;
+use iceoryx2::service::port_factory::PortFactory as _;
+use iceoryx2::service::static_config::message_type_details::{TypeDetail, TypeVariant};
 
 /// The arm name used when a scenario names none.
 pub const DEFAULT_ARM: &str = "arm0";
@@ -110,21 +117,32 @@ pub fn service_name(arm: &str, kind: ServiceKind) -> String {
 }
 
 /// The one iceoryx2 configuration every armloop process uses (built in code, so that no
-/// config file on the host can make two processes disagree).
-pub(crate) fn armloop_config() -> Config {
+/// config file on the host can make two processes disagree): the root of `ARMLOOP_IPC_ROOT`
+/// (or the default) and the prefix derived from it.
+pub fn armloop_config() -> Result<Config, IpcError> {
+    let root = ipc_root()?;
     let mut config = Config::default();
-    if let Ok(prefix) = FileName::new(b"armloop_") {
-        config.global.prefix = prefix;
-    }
+    let bad = |what: &str| IpcError::IpcRootInvalid {
+        path: root.clone(),
+        reason: format!("iceoryx2 does not take it as {what}"),
+    };
+    let path = iceoryx2::prelude::Path::new(root.as_bytes()).map_err(|_| bad("a path"))?;
+    config.global.set_root_path(&path);
+    config.global.prefix =
+        FileName::new(ipc_prefix(&root).as_bytes()).map_err(|_| bad("a file prefix"))?;
     config.global.node.cleanup_dead_nodes_on_creation = true;
     config.global.service.cleanup_dead_nodes_on_open = true;
-    config
+    Ok(config)
 }
 
 /// Creates this process's node `<role>/<arm>`, with iceoryx2's signal handling disabled
-/// (the daemons handle SIGINT/SIGTERM themselves, see MACHINE-NOTES).
+/// (the daemons handle SIGINT/SIGTERM themselves, see MACHINE-NOTES). The root is checked
+/// against the access model first (crate::root): a root someone else owns or may write is
+/// refused before iceoryx2 touches it.
 pub fn create_node(role: &str, arm: &str) -> Result<Node<ipc::Service>, IpcError> {
     validate_arm_name(arm)?;
+    check_ipc_root()?;
+    let config = armloop_config()?;
     let node_name = format!("{role}/{arm}");
     let name = NodeName::new(&node_name).map_err(|e| IpcError::NodeCreation {
         node: node_name.clone(),
@@ -132,7 +150,7 @@ pub fn create_node(role: &str, arm: &str) -> Result<Node<ipc::Service>, IpcError
     })?;
     NodeBuilder::new()
         .name(&name)
-        .config(&armloop_config())
+        .config(&config)
         .signal_handling_mode(SignalHandlingMode::Disabled)
         .create::<ipc::Service>()
         .map_err(|e| IpcError::NodeCreation {
@@ -152,7 +170,8 @@ pub fn open_service<F: Frame>(
         service: service.clone(),
         reason: format!("{e:?}"),
     })?;
-    node.service_builder(&name)
+    let factory = node
+        .service_builder(&name)
         .publish_subscribe::<F>()
         .max_publishers(F::MAX_PUBLISHERS)
         .max_subscribers(F::MAX_SUBSCRIBERS)
@@ -161,9 +180,72 @@ pub fn open_service<F: Frame>(
         .enable_safe_overflow(true)
         .open_or_create()
         .map_err(|e| IpcError::ServiceOpen {
-            service,
+            service: service.clone(),
             reason: format!("{e:?}"),
-        })
+        })?;
+    verify_publish_subscribe::<F>(&service, &factory)?;
+    Ok(factory)
+}
+
+fn mismatch(
+    service: &str,
+    setting: &'static str,
+    found: impl ToString,
+    expected: impl ToString,
+) -> IpcError {
+    IpcError::ServiceMismatch {
+        service: service.to_string(),
+        setting,
+        found: found.to_string(),
+        expected: expected.to_string(),
+    }
+}
+
+/// Checks that an opened channel has exactly the agreed settings of `F`, not merely at least.
+fn verify_publish_subscribe<F: Frame>(
+    service: &str,
+    factory: &PortFactory<ipc::Service, F, ()>,
+) -> Result<(), IpcError> {
+    let c = factory.static_config();
+    let checks: [(&'static str, usize, usize); 4] = [
+        ("max_publishers", c.max_publishers(), F::MAX_PUBLISHERS),
+        ("max_subscribers", c.max_subscribers(), F::MAX_SUBSCRIBERS),
+        ("history_size", c.history_size(), F::HISTORY),
+        (
+            "subscriber_max_buffer_size",
+            c.subscriber_max_buffer_size(),
+            F::BUFFER,
+        ),
+    ];
+    for (setting, found, expected) in checks {
+        if found != expected {
+            return Err(mismatch(service, setting, found, expected));
+        }
+    }
+    if !c.has_safe_overflow() {
+        return Err(mismatch(service, "safe_overflow", false, true));
+    }
+    let payload = c.message_type_details().payload;
+    let expected = TypeDetail::new::<F>(TypeVariant::FixedSize);
+    if payload != expected {
+        return Err(mismatch(
+            service,
+            "payload type",
+            format!(
+                "{} ({} bytes, align {})",
+                payload.type_name(),
+                payload.size(),
+                payload.alignment()
+            ),
+            format!(
+                "{} ({} bytes, align {})",
+                expected.type_name(),
+                expected.size(),
+                expected.alignment()
+            ),
+        ));
+    }
+    Ok(())
 }
 
 /// The event (wake-up) services of an arm, used in the sensor-triggered mode:
@@ -209,15 +291,35 @@ pub fn open_event(
         service: service.clone(),
         reason: format!("{e:?}"),
     })?;
-    node.service_builder(&name)
+    let factory = node
+        .service_builder(&name)
         .event()
         .max_notifiers(EventKind::MAX_NOTIFIERS)
         .max_listeners(EventKind::MAX_LISTENERS)
         .open_or_create()
         .map_err(|e| IpcError::ServiceOpen {
-            service,
+            service: service.clone(),
             reason: format!("{e:?}"),
-        })
+        })?;
+    // Open-time limits are minimums here too: check what was found.
+    let c = factory.static_config();
+    if c.max_notifiers() != EventKind::MAX_NOTIFIERS {
+        return Err(mismatch(
+            &service,
+            "max_notifiers",
+            c.max_notifiers(),
+            EventKind::MAX_NOTIFIERS,
+        ));
+    }
+    if c.max_listeners() != EventKind::MAX_LISTENERS {
+        return Err(mismatch(
+            &service,
+            "max_listeners",
+            c.max_listeners(),
+            EventKind::MAX_LISTENERS,
+        ));
+    }
+    Ok(factory)
 }
 
 /// Names of an arm's three services, for messages and tools.

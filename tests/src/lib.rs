@@ -97,8 +97,7 @@ fn fnv32(s: &str) -> u32 {
 /// Removes an iceoryx2 root and the shared-memory segments iceoryx2 made for it.
 pub fn remove_ipc_root(root: &Path) {
     let _ = std::fs::remove_dir_all(root);
-    // The prefix iceoryx2's files of this root carry (ipc_types::ipc_prefix).
-    let prefix = format!("armloop_{:08x}_", fnv32(&format!("{}/", root.display())));
+    let prefix = ipc_types::ipc_prefix(&format!("{}/", root.display()));
     if let Ok(entries) = std::fs::read_dir("/dev/shm") {
         for e in entries.flatten() {
             if e.file_name().to_string_lossy().starts_with(&prefix) {
@@ -369,17 +368,12 @@ pub fn refused_at_start(mut cmd: Command, within: std::time::Duration) -> Result
     }
 }
 
-/// The iceoryx2 configuration armloop's processes use, for a test's own ports.
+/// The iceoryx2 configuration armloop's processes use (the current root), for a test's own ports.
 pub fn armloop_ipc_config() -> ipc_types::iceoryx2::config::Config {
-    // The code before the access model builds it in ipc_types::service: prefix `armloop_`,
-    // iceoryx2's default root (ARMLOOP_IPC_ROOT is not read).
-    use ipc_types::iceoryx2::prelude::SemanticString;
-    let mut c = ipc_types::iceoryx2::config::Config::default();
-    c.global.prefix = ipc_types::iceoryx2::prelude::FileName::new(b"armloop_").unwrap();
-    c
+    ipc_types::armloop_config().expect("the test's iceoryx2 root setting is usable")
 }
 
-/// The file-name prefix of iceoryx2's files for `root`.
-pub fn ipc_prefix_of(_root: &str) -> String {
-    "armloop_".to_string()
+/// The file-name prefix of iceoryx2's files for `root` (with its trailing `/`).
+pub fn ipc_prefix_of(root: &str) -> String {
+    ipc_types::ipc_prefix(root)
 }
