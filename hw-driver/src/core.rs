@@ -50,6 +50,11 @@ pub trait Port {
     /// within the tick, before [`Port::peer_died`] is asked, so that the death of the previous
     /// controller is not taken for the death of this one.
     fn new_controller(&mut self, _pid: u32) {}
+    /// The process that sent `cmd` (just returned by [`Port::next_command`]): the daemon says
+    /// it from iceoryx2's publisher identity; offline the payload's `sender_pid` is all there is.
+    fn sender_pid(&self, cmd: &CommandFrame) -> u32 {
+        cmd.header.sender_pid
+    }
     /// True once the controller's process (the one named last by [`Port::new_controller`]) is
     /// known to have exited.
     fn peer_died(&mut self) -> bool {
@@ -192,7 +197,8 @@ impl<H: Hardware, C: Clock> DriverCore<H, C> {
         // 2. Take every command that arrived since the last tick.
         let rx_ns = self.clock.now_ns();
         while let Some(cmd) = port.next_command() {
-            if let Some(pid) = self.take(&cmd, rx_ns, &mut report) {
+            let sender = port.sender_pid(&cmd);
+            if let Some(pid) = self.take(&cmd, sender, rx_ns, &mut report) {
                 report.new_controller = Some(pid);
                 port.new_controller(pid);
             }
@@ -219,8 +225,13 @@ impl<H: Hardware, C: Clock> DriverCore<H, C> {
     }
 
     /// Takes one command; returns the sender's pid if it is a new controller.
-    fn take(&mut self, cmd: &CommandFrame, rx_ns: u64, report: &mut TickReport) -> Option<u32> {
-        let pid = cmd.header.sender_pid;
+    fn take(
+        &mut self,
+        cmd: &CommandFrame,
+        pid: u32,
+        rx_ns: u64,
+        report: &mut TickReport,
+    ) -> Option<u32> {
         let mut new_controller = None;
         if pid != 0 && pid != self.controller_pid {
             if self.controller_pid != 0 {

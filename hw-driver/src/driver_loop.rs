@@ -12,6 +12,13 @@
 //! counted apart: in sensor-trigger mode iceoryx2's `Notifier::notify` rebuilds its listener
 //! table (a `Vec` and the new connection) whenever a listener attaches or leaves, i.e. when the
 //! controller starts or stops; those few allocations are `allocations_on_listener_change`.
+//!
+//! Who sends a command is iceoryx2's to say, not the payload's: each sample's publisher id is
+//! looked up (once per new publisher, allocation-free, [`ipc_types::sender_of`]) to the
+//! process of its node and its port name; only the controller's port ([`ipc_types::CONTROLLER_PORT`])
+//! is listened to, and its process is the one the death watch follows. Commands of any other
+//! publisher (a misconfigured tool on the channel) are dropped and counted
+//! (`commands_from_others`): no ENABLE or REARM of theirs reaches the drive.
 
 use crate::core::{CoreConfig, DriverCore, Port, TickTime};
 use crate::error::DriverError;
@@ -26,9 +33,11 @@ use armloop_rt::{
     apply_rt_setup, Clock, LatencyHistogram, MonotonicClock, PeerWatch, RtRequest, TerminationFlag,
     Ticker,
 };
+use iceoryx2::identifiers::UniquePublisherId;
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::ipc;
+use iceoryx2::service::port_factory::publish_subscribe::PortFactory;
 use ipc_types::{create_node, open_service, CommandFrame, IpcError, SensorFrame};
 use ipc_types::{EventKind, EventSignal, EventWait};
 
@@ -80,6 +89,14 @@ fn refused_publisher(arm: &str, role: &str, service: &str, reason: String) -> Ip
 struct IpcPort {
     publisher: Publisher<ipc::Service, SensorFrame, ()>,
     subscriber: Subscriber<ipc::Service, CommandFrame, ()>,
+    /// The command service, to look publishers up in.
+    command_service: PortFactory<ipc::Service, CommandFrame, ()>,
+    /// The last publisher seen on the command channel and what iceoryx2 says it is.
+    last_publisher: Option<(UniquePublisherId, Option<ipc_types::Sender>)>,
+    /// The verified controller's process (of the command last returned).
+    sender_pid: u32,
+    /// Commands dropped because their publisher is not the controller's port.
+    commands_from_others: u64,
     sensor_signal: Option<EventSignal>,
     command_wait: Option<EventWait>,
     /// Sensor mode: how long after the release the tick waits for its command (ns).
@@ -115,10 +132,34 @@ impl Port for IpcPort {
     }
 
     fn next_command(&mut self) -> Option<CommandFrame> {
-        match self.subscriber.receive() {
-            Ok(Some(sample)) => Some(*sample.payload()),
-            _ => None,
+        loop {
+            let sample = match self.subscriber.receive() {
+                Ok(Some(sample)) => sample,
+                _ => return None,
+            };
+            let id = sample.header().publisher_id();
+            let sender = match self.last_publisher {
+                Some((known, sender)) if known == id => sender,
+                _ => {
+                    let sender = ipc_types::sender_of(&self.command_service, id);
+                    self.last_publisher = Some((id, sender));
+                    sender
+                }
+            };
+            match sender {
+                Some(s) if s.is_controller && s.pid != 0 => {
+                    self.sender_pid = s.pid;
+                    return Some(*sample.payload());
+                }
+                // Not the controller's port, or a publisher already gone (its process cannot
+                // be watched): not a command this drive takes.
+                _ => self.commands_from_others += 1,
+            }
         }
+    }
+
+    fn sender_pid(&self, _cmd: &CommandFrame) -> u32 {
+        self.sender_pid
     }
 
     fn new_controller(&mut self, pid: u32) {
@@ -194,6 +235,10 @@ pub fn run_driver_with<H: Hardware>(
     let mut port = IpcPort {
         publisher,
         subscriber,
+        command_service,
+        last_publisher: None,
+        sender_pid: 0,
+        commands_from_others: 0,
         sensor_signal,
         command_wait,
         command_wait_ns: if opts.command_wait_ns == 0 {
@@ -258,6 +303,7 @@ pub fn run_driver_with<H: Hardware>(
         no_sample_ticks: counters.no_sample_ticks,
         hardware_transient_errors: counters.transient_errors,
         refused_mode_commands: counters.refused_mode,
+        commands_from_others: port.commands_from_others,
         tick_latency_us: tick_latency.percentiles_us(),
         round_trip_us: round_trip.percentiles_us(),
         rt,

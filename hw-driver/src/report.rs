@@ -29,6 +29,9 @@ pub struct DriverReport {
     /// Commands refused because the hardware does not accept their mode (braked).
     #[serde(default)]
     pub refused_mode_commands: u64,
+    /// Commands dropped because iceoryx2 says their publisher is not the controller's port.
+    #[serde(default)]
+    pub commands_from_others: u64,
     /// Tick wake-up latency (µs).
     pub tick_latency_us: Percentiles,
     /// Round trip: command received − sample time of the sensor frame it echoes (µs).

@@ -11,6 +11,7 @@ mod error;
 mod event;
 mod frames;
 mod header;
+mod identity;
 mod peers;
 mod root;
 mod service;
@@ -22,6 +23,7 @@ pub use frames::{
     command_flags, sensor_status, CommandFrame, CommandMode, SensorFrame, TelemetryFrame,
 };
 pub use header::{FrameHeader, PROTOCOL_VERSION};
+pub use identity::{controller_port_name, sender_of, Sender, CONTROLLER_PORT};
 pub use peers::{cleanup_dead_nodes, list_nodes, live_peers, PeerNode};
 pub use root::{
     check_ipc_root, check_root_at, ipc_prefix, ipc_root, private_root_name, DEFAULT_ROOT,

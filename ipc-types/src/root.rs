@@ -343,10 +343,6 @@ mod tests {
         assert!(ipc_prefix("/tmp/a/") != ipc_prefix("/tmp/b/"));
         assert!(ipc_prefix("/tmp/a/").len() <= 20);
         let p = private_root_name("/tmp/armloop-t", "some_test");
-        assert!(
-            p.to_str().unwrap().len() < MAX_ROOT_LEN,
-            "{}",
-            p.display()
-        );
+        assert!(p.to_str().unwrap().len() < MAX_ROOT_LEN, "{}", p.display());
     }
 }

@@ -102,6 +102,11 @@ fn f09_commands_from_a_publisher_that_is_not_the_controller_are_refused() {
         "the plant applied commands from `bench-ping/{arm}`, which is not the controller: {}",
         report["driver"]
     );
+    assert!(
+        num(&report, "driver.commands_from_others") > 0.0,
+        "the intruder's commands were not seen (and refused) at all: {}",
+        report["driver"]
+    );
     let rearmed = events(&report, "driver.events")
         .into_iter()
         .filter(|(_, kind, _)| kind == "rearmed")

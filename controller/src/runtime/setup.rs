@@ -93,9 +93,14 @@ pub(crate) fn set_up(
     let sensor_service = open_service::<SensorFrame>(&node, arm)?;
     let command_service = open_service::<CommandFrame>(&node, arm)?;
     let telemetry_service = open_service::<TelemetryFrame>(&node, arm)?;
-    let commands = command_service.publisher_builder().create().map_err(|e| {
-        publisher_refused(arm, service_name(arm, ServiceKind::Command), e.to_string())
-    })?;
+    // The plant takes commands only from a publisher of this name (ipc_types::identity).
+    let commands = command_service
+        .publisher_builder()
+        .name(&ipc_types::controller_port_name())
+        .create()
+        .map_err(|e| {
+            publisher_refused(arm, service_name(arm, ServiceKind::Command), e.to_string())
+        })?;
     let sensors =
         sensor_service
             .subscriber_builder()
