@@ -119,6 +119,7 @@ pub(crate) fn set_up(
 
     // Wait (not real-time yet) for the plant's first frame, then align our releases to its ticks.
     let wait_start = clock.now_ns();
+    let mut plant_pid = 0;
     let timeout_ns = (scenario.timing.start_timeout_s * 1e9) as u64;
     let first = loop {
         if stop.is_raised() {
@@ -126,10 +127,14 @@ pub(crate) fn set_up(
         }
         let mut newest = None;
         while let Ok(Some(s)) = sensors.receive() {
-            newest = Some(*s.payload());
+            newest = Some((*s.payload(), s.header().publisher_id()));
         }
-        if newest.is_some() {
-            break newest;
+        if let Some((frame, publisher)) = newest {
+            // Who the plant is, iceoryx2 says (its publisher's node's process), not the payload.
+            plant_pid = ipc_types::sender_of(&sensor_service, publisher)
+                .map(|p| p.pid)
+                .unwrap_or(frame.header.sender_pid);
+            break Some(frame);
         }
         if clock.now_ns() - wait_start > timeout_ns {
             let _ = writer.finish(sink);
@@ -158,8 +163,8 @@ pub(crate) fn set_up(
 
     // A non-real-time thread watches the plant's process; the loop only reads a flag.
     let peer = PeerWatch::start("controller")?;
-    if let Some(f) = first.as_ref() {
-        peer.watch(f.header.sender_pid);
+    if first.is_some() {
+        peer.watch(plant_pid);
     }
     // SIGUSR1 is the operator's stop button: a controlled stop, latched, reported.
     let operator_stop = Arc::new(AtomicBool::new(false));
