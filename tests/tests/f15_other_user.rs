@@ -192,6 +192,11 @@ fn f15_another_user_cannot_publish_to_a_serving_plant_without_a_controller() {
         "the child did not run:\n{text}"
     );
 
+    // The evidence, for the record: where the operating system stopped `nobody`.
+    eprintln!(
+        "nobody's raw iceoryx2 attempt: {}",
+        text.lines().find(|l| l.contains("REFUSED")).unwrap_or("")
+    );
     plant.stop();
     let report = read_json(&out.join("plant-report.json"));
     assert_eq!(
