@@ -93,9 +93,14 @@ pub(crate) fn set_up(
     let sensor_service = open_service::<SensorFrame>(&node, arm)?;
     let command_service = open_service::<CommandFrame>(&node, arm)?;
     let telemetry_service = open_service::<TelemetryFrame>(&node, arm)?;
-    let commands = command_service.publisher_builder().create().map_err(|e| {
-        publisher_refused(arm, service_name(arm, ServiceKind::Command), e.to_string())
-    })?;
+    // The plant takes commands only from a publisher of this name (ipc_types::identity).
+    let commands = command_service
+        .publisher_builder()
+        .name(&ipc_types::controller_port_name())
+        .create()
+        .map_err(|e| {
+            publisher_refused(arm, service_name(arm, ServiceKind::Command), e.to_string())
+        })?;
     let sensors =
         sensor_service
             .subscriber_builder()
@@ -114,6 +119,7 @@ pub(crate) fn set_up(
 
     // Wait (not real-time yet) for the plant's first frame, then align our releases to its ticks.
     let wait_start = clock.now_ns();
+    let mut plant_pid = 0;
     let timeout_ns = (scenario.timing.start_timeout_s * 1e9) as u64;
     let first = loop {
         if stop.is_raised() {
@@ -121,10 +127,14 @@ pub(crate) fn set_up(
         }
         let mut newest = None;
         while let Ok(Some(s)) = sensors.receive() {
-            newest = Some(*s.payload());
+            newest = Some((*s.payload(), s.header().publisher_id()));
         }
-        if newest.is_some() {
-            break newest;
+        if let Some((frame, publisher)) = newest {
+            // Who the plant is, iceoryx2 says (its publisher's node's process), not the payload.
+            plant_pid = ipc_types::sender_of(&sensor_service, publisher)
+                .map(|p| p.pid)
+                .unwrap_or(frame.header.sender_pid);
+            break Some(frame);
         }
         if clock.now_ns() - wait_start > timeout_ns {
             let _ = writer.finish(sink);
@@ -153,8 +163,8 @@ pub(crate) fn set_up(
 
     // A non-real-time thread watches the plant's process; the loop only reads a flag.
     let peer = PeerWatch::start("controller")?;
-    if let Some(f) = first.as_ref() {
-        peer.watch(f.header.sender_pid);
+    if first.is_some() {
+        peer.watch(plant_pid);
     }
     // SIGUSR1 is the operator's stop button: a controlled stop, latched, reported.
     let operator_stop = Arc::new(AtomicBool::new(false));
