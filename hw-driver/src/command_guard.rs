@@ -385,4 +385,40 @@ mod tests {
         assert_eq!(g.decide(10 * MS, &mut ev), Decision::Brake);
         assert!(ev.events().is_empty(), "{:?}", ev.events());
     }
+
+    #[test]
+    fn f06_a_requested_stop_latches_until_an_explicit_rearm() {
+        let (mut g, mut ev) = (CommandGuard::new(3 * MS, 3), log());
+        g.on_command(&cmd(1, command_flags::ENABLE), 0, &mut ev);
+        g.on_command(&cmd(2, command_flags::BRAKE), MS, &mut ev);
+        assert_eq!(g.decide(MS, &mut ev), Decision::Brake);
+        // Any ENABLE without REARM leaves the brake on.
+        g.on_command(&cmd(3, command_flags::ENABLE), 2 * MS, &mut ev);
+        assert_eq!(
+            g.decide(2 * MS, &mut ev),
+            Decision::Brake,
+            "a plain ENABLE released a brake the controller asked for (state {:?})",
+            g.state()
+        );
+        assert_eq!(g.state(), DriveState::Braked(BrakeCause::StopRequested));
+        // An explicit re-arm does.
+        g.on_command(
+            &cmd(4, command_flags::ENABLE | command_flags::REARM),
+            3 * MS,
+            &mut ev,
+        );
+        assert!(matches!(g.decide(3 * MS, &mut ev), Decision::Apply(_)));
+        assert_eq!(ev.events().last().map(|e| e.kind.as_str()), Some("rearmed"));
+    }
+
+    #[test]
+    fn f06_a_brake_before_the_first_enable_is_still_waiting_not_a_latched_stop() {
+        // The controller sends BRAKE until its first sensor frame: the plant keeps waiting for
+        // the first command, and the first ENABLE starts it without REARM.
+        let (mut g, mut ev) = (CommandGuard::new(3 * MS, 3), log());
+        g.on_command(&cmd(1, command_flags::BRAKE), 0, &mut ev);
+        assert_eq!(g.state(), DriveState::WaitingForCommand);
+        g.on_command(&cmd(2, command_flags::ENABLE), MS, &mut ev);
+        assert!(matches!(g.decide(MS, &mut ev), Decision::Apply(_)));
+    }
 }

@@ -69,7 +69,7 @@ fn core(hw: MockHardware) -> Core {
 /// Tick `k`, with the clock at its release.
 fn tick(
     c: &mut DriverCore<MockHardware, SimulatedClock>,
-    port: &mut TestPort,
+    port: &mut impl Port,
     k: u64,
 ) -> Result<hw_driver::TickReport, hw_driver::HwError> {
     let release_ns = T0_NS + k * T;
@@ -254,4 +254,105 @@ fn the_previous_controllers_death_is_not_taken_for_the_new_ones() {
         .map(|e| e.kind.as_str())
         .collect();
     assert_eq!(kinds, ["command_stale", "rearmed"]);
+}
+
+#[test]
+fn f06_a_stop_the_controller_asked_for_stays_braked_for_any_enable_without_rearm() {
+    let (mut c, mut port, _, f1) = after_first_tick(MockHardware::new());
+    port.inbox
+        .push_back(command(1, &f1, CommandMode::JointTorque));
+    tick(&mut c, &mut port, 1).unwrap();
+    let mut stop = command(2, &f1, CommandMode::JointTorque);
+    stop.flags = command_flags::BRAKE;
+    port.inbox.push_back(stop);
+    tick(&mut c, &mut port, 2).unwrap();
+    // The same controller, then a new one, send ENABLE without REARM.
+    port.inbox
+        .push_back(command(3, &f1, CommandMode::JointTorque));
+    tick(&mut c, &mut port, 3).unwrap();
+    let mut other = command(1, &f1, CommandMode::JointTorque);
+    other.header.sender_pid = 43;
+    port.inbox.push_back(other);
+    tick(&mut c, &mut port, 4).unwrap();
+    assert_eq!(
+        c.guard().state(),
+        DriveState::Braked(BrakeCause::StopRequested),
+        "an ENABLE without REARM released the stop the controller asked for"
+    );
+    assert!(port.frames[4].has(sensor_status::BRAKED | sensor_status::STOP_REQUESTED));
+    let mut rearm = command(2, &f1, CommandMode::JointTorque);
+    rearm.header.sender_pid = 43;
+    rearm.flags |= command_flags::REARM;
+    port.inbox.push_back(rearm);
+    tick(&mut c, &mut port, 5).unwrap();
+    assert_eq!(c.guard().state(), DriveState::Running);
+}
+
+/// A port whose peer watch is the daemons' real one ([`armloop_rt::PeerWatch`]).
+struct WatchedPort {
+    inbox: VecDeque<CommandFrame>,
+    watch: armloop_rt::PeerWatch,
+}
+
+impl Port for WatchedPort {
+    fn publish(&mut self, _frame: &SensorFrame) {}
+    fn next_command(&mut self) -> Option<CommandFrame> {
+        self.inbox.pop_front()
+    }
+    fn new_controller(&mut self, pid: u32) {
+        self.watch.watch(pid);
+    }
+    fn peer_died(&mut self) -> bool {
+        self.watch.is_dead()
+    }
+}
+
+#[test]
+fn f06_a_controllers_death_brakes_even_when_a_new_controllers_command_arrives_in_the_same_tick() {
+    let mut first = std::process::Command::new("sleep")
+        .arg("10")
+        .spawn()
+        .unwrap();
+    let mut second = std::process::Command::new("sleep")
+        .arg("10")
+        .spawn()
+        .unwrap();
+    let mut c = core(MockHardware::new());
+    let mut port = WatchedPort {
+        inbox: VecDeque::new(),
+        watch: armloop_rt::PeerWatch::start("test").unwrap(),
+    };
+    // Each command answers the sample of the tick before it.
+    let cmd_from = |pid: u32, seq: u64| {
+        let mut answered = SensorFrame::zeroed();
+        answered.header.sequence = seq;
+        answered.header.sample_time_ns = T0_NS + seq.saturating_sub(1) * T;
+        let mut f = command(seq, &answered, CommandMode::JointTorque);
+        f.header.sender_pid = pid;
+        f
+    };
+    port.inbox.push_back(cmd_from(first.id(), 1));
+    tick(&mut c, &mut port, 0).unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(50));
+    assert_eq!(c.guard().state(), DriveState::Running);
+    // The first controller dies; the second one's command is taken in the same tick.
+    first.kill().unwrap();
+    first.wait().unwrap();
+    let mut state = c.guard().state();
+    for k in 1..=100u64 {
+        port.inbox.push_back(cmd_from(second.id(), k));
+        tick(&mut c, &mut port, k).unwrap();
+        state = c.guard().state();
+        if state != DriveState::Running {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    second.kill().unwrap();
+    second.wait().unwrap();
+    assert_eq!(
+        state,
+        DriveState::Braked(BrakeCause::CommandStale),
+        "the first controller's death was never reported: the drive kept running for the second"
+    );
 }

@@ -164,4 +164,53 @@ mod tests {
         assert!(w.is_dead(), "the watcher did not follow the new peer");
         second.wait().unwrap();
     }
+
+    /// Polls `is_dead` for up to `for_ms`; true if it said so once.
+    fn reports_death_within(w: &PeerWatch, for_ms: u64) -> bool {
+        let t = std::time::Instant::now();
+        while t.elapsed() < Duration::from_millis(for_ms) {
+            if w.is_dead() {
+                return true;
+            }
+            std::thread::sleep(Duration::from_millis(2));
+        }
+        false
+    }
+
+    #[test]
+    fn f06_a_death_is_reported_even_if_a_new_peer_is_named_in_the_same_tick() {
+        let w = PeerWatch::start("test").unwrap();
+        for seen_before_switch in [true, false] {
+            let mut first = std::process::Command::new("sleep")
+                .arg("10")
+                .spawn()
+                .unwrap();
+            let mut second = std::process::Command::new("sleep")
+                .arg("10")
+                .spawn()
+                .unwrap();
+            w.watch(first.id());
+            // Let the watcher open its pidfd on the first peer.
+            std::thread::sleep(Duration::from_millis(50));
+            assert!(!w.is_dead());
+            first.kill().unwrap();
+            first.wait().unwrap();
+            if seen_before_switch {
+                // The watcher saw the death, the loop has not asked yet.
+                std::thread::sleep(Duration::from_millis(50));
+            }
+            // The loop takes the new peer's command before it asks about deaths.
+            w.watch(second.id());
+            assert!(
+                reports_death_within(&w, 500),
+                "the first peer's death was never reported (seen by the watcher before the switch: {seen_before_switch})"
+            );
+            // Reported once: the new peer is alive.
+            std::thread::sleep(Duration::from_millis(50));
+            assert!(!w.is_dead(), "the new peer was taken for dead");
+            second.kill().unwrap();
+            second.wait().unwrap();
+            assert!(reports_death_within(&w, 2000), "the new peer's death was missed");
+        }
+    }
 }
