@@ -213,4 +213,80 @@ mod tests {
             assert!(reports_death_within(&w, 2000), "the new peer's death was missed");
         }
     }
+
+    /// The kernel's thread id of this process's thread named `comm`, if any.
+    fn tid_named(comm: &str) -> Option<i32> {
+        std::fs::read_dir("/proc/self/task")
+            .ok()?
+            .flatten()
+            .find(|t| {
+                std::fs::read_to_string(t.path().join("comm"))
+                    .map(|c| c.trim() == comm)
+                    .unwrap_or(false)
+            })
+            .and_then(|t| t.file_name().to_str()?.parse().ok())
+    }
+
+    /// CPUs a thread may run on.
+    fn cpus_of(tid: i32) -> usize {
+        // SAFETY: a zeroed cpu_set_t filled in by sched_getaffinity for an existing tid.
+        unsafe {
+            let mut set: libc::cpu_set_t = std::mem::zeroed();
+            assert_eq!(
+                libc::sched_getaffinity(tid, std::mem::size_of::<libc::cpu_set_t>(), &mut set),
+                0
+            );
+            libc::CPU_COUNT(&set) as usize
+        }
+    }
+
+    #[test]
+    fn f13_the_watcher_thread_is_not_real_time_whoever_spawned_it() {
+        // SAFETY: geteuid has no preconditions.
+        if unsafe { libc::geteuid() } != 0 {
+            eprintln!("f13 skipped: setting SCHED_FIFO on the spawning thread needs root");
+            return;
+        }
+        let all_cpus = cpus_of(0);
+        // The spawning thread is what the daemons' loop thread is: SCHED_FIFO, pinned to CPU 0.
+        let handle = std::thread::spawn(|| {
+            // SAFETY: plain sched_* calls on the calling thread (tid 0) with valid arguments.
+            unsafe {
+                let p = libc::sched_param { sched_priority: 10 };
+                assert_eq!(libc::sched_setscheduler(0, libc::SCHED_FIFO, &p), 0);
+                let mut set: libc::cpu_set_t = std::mem::zeroed();
+                libc::CPU_SET(0, &mut set);
+                assert_eq!(
+                    libc::sched_setaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &set),
+                    0
+                );
+            }
+            PeerWatch::start("f13").unwrap()
+        });
+        let w = handle.join().unwrap();
+        let t = std::time::Instant::now();
+        let tid = loop {
+            if let Some(tid) = tid_named("f13-peer-watch") {
+                break tid;
+            }
+            assert!(t.elapsed() < Duration::from_secs(2), "no watcher thread");
+            std::thread::sleep(Duration::from_millis(5));
+        };
+        // The watcher sets itself up as it starts: give it a moment.
+        std::thread::sleep(Duration::from_millis(50));
+        // SAFETY: sched_getscheduler on an existing tid.
+        let policy = unsafe { libc::sched_getscheduler(tid) };
+        assert_eq!(
+            policy,
+            libc::SCHED_OTHER,
+            "the peer-watch thread runs under policy {policy} (SCHED_FIFO = {})",
+            libc::SCHED_FIFO
+        );
+        assert_eq!(
+            cpus_of(tid),
+            all_cpus,
+            "the peer-watch thread is confined to fewer CPUs than the process may use"
+        );
+        drop(w);
+    }
 }
