@@ -2,14 +2,16 @@
 //! and what lets the drive run again. Every real driver inherits it through the driver loop.
 //!
 //! ```text
-//!  WaitingForCommand ──valid + ENABLE──▶ Running ──no fresh command within timeout──▶ Braked(CommandStale)
-//!         ▲                               │  ▲                                            │
-//!         │                      BRAKE flag │  └──── valid + ENABLE + REARM + new sequence ─┘
-//!         │                               ▼
-//!         └───────────────────── Braked(StopRequested)
+//!  WaitingForCommand ──valid + ENABLE──▶ Running ──no fresh command in time, peer death──▶ Braked(CommandStale)
+//!   (BRAKE: stays)                        │  │ ▲    too many invalid commands ─────────────▶ Braked(InvalidCommands)
+//!                                 BRAKE flag │ └── valid + ENABLE + REARM + new sequence ── any Braked(_)
+//!                                         ▼
+//!                                  Braked(StopRequested)
 //! ```
-//! A latched brake (stale or invalid commands) never clears by itself: only a valid command
-//! with a new sequence number carrying `REARM` does.
+//! Every brake latches (stale or invalid commands, and a stop the controller asked for): it
+//! never clears by itself, and a plain ENABLE does not clear it; only a valid command with a
+//! new sequence number carrying `REARM` does. `BRAKE` before the first `ENABLE` leaves the
+//! drive waiting for its first command (nothing was running to stop).
 //!
 //! The timeout counts the drive's own running time: while the driver loop itself was stopped
 //! (releases it had to skip, say a hypervisor pausing the whole VM) it cannot tell whether the
@@ -37,7 +39,7 @@ pub enum DriveState {
     WaitingForCommand,
     /// Applying commands.
     Running,
-    /// Braked; latched for `CommandStale` and `InvalidCommands`.
+    /// Braked; latched for every cause until an explicit re-arm.
     Braked(BrakeCause),
 }
 
@@ -153,15 +155,15 @@ impl CommandGuard {
         };
         let wants_motion = frame.has(command_flags::ENABLE) && !frame.has(command_flags::BRAKE);
         self.state = match (self.state, wants_motion) {
-            (_, false) => match self.state {
-                // A latched cause stays latched: a stop request does not clear it.
-                DriveState::Braked(
-                    c @ (BrakeCause::CommandStale | BrakeCause::InvalidCommands),
-                ) => DriveState::Braked(c),
-                _ => DriveState::Braked(BrakeCause::StopRequested),
-            },
+            // Before the first ENABLE the drive is braked anyway: a controller that sends BRAKE
+            // until it has seen a sensor frame has stopped nothing, so this is not a latch.
+            (DriveState::WaitingForCommand, false) => DriveState::WaitingForCommand,
+            // A stop from a running drive latches; a latched cause stays what it was.
+            (DriveState::Running, false) => DriveState::Braked(BrakeCause::StopRequested),
+            (DriveState::Braked(c), false) => DriveState::Braked(c),
             (DriveState::WaitingForCommand | DriveState::Running, true) => DriveState::Running,
-            (DriveState::Braked(BrakeCause::StopRequested), true) => DriveState::Running,
+            // Every brake, the one the controller asked for included, is released only by an
+            // explicit re-arm: a stale or second process's ENABLE must not move a stopped arm.
             (DriveState::Braked(cause), true) => {
                 if frame.has(command_flags::REARM) {
                     events.push(Event {
@@ -376,7 +378,7 @@ mod tests {
     }
 
     #[test]
-    fn a_brake_request_stops_without_a_safety_event_and_enable_resumes() {
+    fn a_brake_request_stops_without_a_safety_event_and_stays_braked() {
         let (mut g, mut ev) = (CommandGuard::new(3 * MS, 3), log());
         g.on_command(&cmd(1, command_flags::ENABLE), 0, &mut ev);
         g.on_command(&cmd(2, command_flags::BRAKE), MS, &mut ev);
