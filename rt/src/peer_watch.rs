@@ -1,7 +1,12 @@
-//! Watching a peer process for death from a non-real-time thread: the loop only reads an
-//! atomic flag. A plant or controller killed with SIGKILL is seen once the watcher thread
-//! wakes from its pidfd poll and the loop reads the flag on its next tick: a few ms end to end
-//! (the measured detection time is in the README), not after a stale-frame timeout.
+//! Watching a peer process for death from a non-real-time thread: the loop only reads atomics.
+//! A plant or controller killed with SIGKILL is seen once the watcher thread wakes from its
+//! pidfd poll and the loop reads the flag on its next tick: a few ms end to end (the measured
+//! detection time is in the README), not after a stale-frame timeout.
+//!
+//! A death is never lost to a change of peer: naming a new pid in the same tick as the old
+//! one died still reports the old one's death once (the drive must brake for it, and the new
+//! peer must re-arm). The watcher thread makes itself non-real-time as it starts (SCHED_OTHER,
+//! every CPU), whatever thread spawned it: it must never compete with the loop it serves.
 
 use std::sync::atomic::{AtomicBool, AtomicU32, Ordering};
 use std::sync::Arc;
@@ -9,8 +14,12 @@ use std::time::Duration;
 
 #[derive(Debug, Default)]
 struct Shared {
+    /// The pid watched now (0 = none yet).
     pid: AtomicU32,
-    dead: AtomicBool,
+    /// The last pid seen dead (0 = none): the current peer is dead iff it equals `pid`.
+    dead_pid: AtomicU32,
+    /// A death the loop has not been told of yet (of the current peer or of one before it).
+    unread_death: AtomicBool,
     stop: AtomicBool,
 }
 
@@ -27,16 +36,20 @@ impl PeerWatch {
         let s = Arc::clone(&shared);
         std::thread::Builder::new()
             .name(format!("{name}-peer-watch"))
-            .spawn(move || watch_loop(&s))
+            .spawn(move || {
+                make_this_thread_non_real_time();
+                watch_loop(&s);
+            })
             .map_err(crate::RtError::Thread)?;
         Ok(Self { shared })
     }
 
     /// Watches `pid` from now on (lock-free, allocation-free). A new pid replaces the old one
-    /// (a new peer process took over) and clears `is_dead`.
+    /// (a new peer process took over); a death of the old one not yet read through
+    /// [`PeerWatch::is_dead`] is still reported there once.
     pub fn watch(&self, pid: u32) {
-        if pid != 0 && self.shared.pid.swap(pid, Ordering::AcqRel) != pid {
-            self.shared.dead.store(false, Ordering::Release);
+        if pid != 0 {
+            self.shared.pid.store(pid, Ordering::Release);
         }
     }
 
@@ -45,15 +58,38 @@ impl PeerWatch {
         self.shared.pid.load(Ordering::Acquire)
     }
 
-    /// True once the watched process has exited.
+    /// True once the watched process has exited; also true once (on this call) for the
+    /// death of a process watched before it that this call has not reported yet.
     pub fn is_dead(&self) -> bool {
-        self.shared.dead.load(Ordering::Acquire)
+        let unread = self.shared.unread_death.swap(false, Ordering::AcqRel);
+        let pid = self.shared.pid.load(Ordering::Acquire);
+        unread || (pid != 0 && self.shared.dead_pid.load(Ordering::Acquire) == pid)
     }
 }
 
 impl Drop for PeerWatch {
     fn drop(&mut self) {
         self.shared.stop.store(true, Ordering::Release);
+    }
+}
+
+/// SCHED_OTHER at nice 0 on every configured CPU: a thread inherits its spawner's policy and
+/// affinity, and the daemons spawn this one from their SCHED_FIFO loop thread pinned to the
+/// loop's CPU. Best effort: a failure leaves the inherited setting (the watcher mostly sleeps
+/// in poll, so even then it takes the loop's CPU only for microseconds).
+fn make_this_thread_non_real_time() {
+    // SAFETY: plain sched_* calls on the calling thread (tid 0) with valid arguments; the
+    // cpu_set_t is zeroed then filled with CPU_SET below its size.
+    unsafe {
+        let param = libc::sched_param { sched_priority: 0 };
+        let _ = libc::sched_setscheduler(0, libc::SCHED_OTHER, &param);
+        let mut set: libc::cpu_set_t = std::mem::zeroed();
+        let n = libc::sysconf(libc::_SC_NPROCESSORS_CONF).max(1) as usize;
+        for cpu in 0..n.min(libc::CPU_SETSIZE as usize) {
+            libc::CPU_SET(cpu, &mut set);
+        }
+        // The kernel intersects this with the process's cpuset (cgroup) if it has one.
+        let _ = libc::sched_setaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &set);
     }
 }
 
@@ -89,6 +125,31 @@ fn close_fd(fd: i32) {
     }
 }
 
+/// True if the process behind pidfd `fd` (or, without one, `pid`) has exited, waiting at
+/// most `timeout_ms` for it.
+fn exited(fd: i32, pid: u32, timeout_ms: i32) -> bool {
+    if fd >= 0 {
+        let mut pfd = libc::pollfd {
+            fd,
+            events: libc::POLLIN,
+            revents: 0,
+        };
+        // SAFETY: one valid pollfd.
+        let rc = unsafe { libc::poll(&mut pfd, 1, timeout_ms) };
+        rc > 0
+    } else {
+        if timeout_ms > 0 {
+            std::thread::sleep(Duration::from_millis(1));
+        }
+        !alive(pid) || zombie_or_gone(pid)
+    }
+}
+
+fn report_death(s: &Shared, pid: u32) {
+    s.dead_pid.store(pid, Ordering::Release);
+    s.unread_death.store(true, Ordering::Release);
+}
+
 fn watch_loop(s: &Shared) {
     let mut watched = 0u32;
     let mut fd = -1;
@@ -100,6 +161,11 @@ fn watch_loop(s: &Shared) {
             continue;
         }
         if pid != watched {
+            // The loop named a new peer: the old one may have died just before (the new
+            // one's first command arrived in the same tick). Its death must still be heard.
+            if watched != 0 && !reported && exited(fd, watched, 0) {
+                report_death(s, watched);
+            }
             close_fd(fd);
             fd = open_pidfd(pid);
             watched = pid;
@@ -109,22 +175,9 @@ fn watch_loop(s: &Shared) {
             std::thread::sleep(Duration::from_millis(5));
             continue;
         }
-        let died = if fd >= 0 {
-            let mut pfd = libc::pollfd {
-                fd,
-                events: libc::POLLIN,
-                revents: 0,
-            };
-            // SAFETY: one valid pollfd; a short timeout so that a new pid or `stop` is noticed.
-            let rc = unsafe { libc::poll(&mut pfd, 1, 20) };
-            rc > 0
-        } else {
-            std::thread::sleep(Duration::from_millis(1));
-            !alive(pid) || zombie_or_gone(pid)
-        };
-        // Only report the death of the process still being watched.
-        if died && s.pid.load(Ordering::Acquire) == watched {
-            s.dead.store(true, Ordering::Release);
+        // A short timeout, so that a new pid or `stop` is noticed.
+        if exited(fd, watched, 20) {
+            report_death(s, watched);
             reported = true;
         }
     }
