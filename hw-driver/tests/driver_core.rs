@@ -356,3 +356,30 @@ fn f06_a_controllers_death_brakes_even_when_a_new_controllers_command_arrives_in
         "the first controller's death was never reported: the drive kept running for the second"
     );
 }
+
+#[test]
+fn f04_a_command_computed_from_a_too_old_sample_is_not_applied_and_brakes_as_stale() {
+    let (mut c, mut port, _, f1) = after_first_tick(MockHardware::new());
+    port.inbox
+        .push_back(command(1, &f1, CommandMode::JointTorque));
+    tick(&mut c, &mut port, 1).unwrap();
+    assert_eq!(c.guard().state(), DriveState::Running);
+    // From now on the controller's sensor path is stuck: every command has a new sequence
+    // number but answers the sample of tick 0, older each tick.
+    for k in 2..=8u64 {
+        let mut stuck = command(k, &f1, CommandMode::JointTorque);
+        stuck.tau = [9.0, 9.0];
+        port.inbox.push_back(stuck);
+        tick(&mut c, &mut port, k).unwrap();
+    }
+    let applied: Vec<f64> = port.frames.iter().map(|f| f.applied_tau[0]).collect();
+    assert!(
+        applied.iter().all(|&t| t != 9.0),
+        "a command answering a sample older than the command timeout was applied: {applied:?}"
+    );
+    assert_eq!(
+        c.guard().state(),
+        DriveState::Braked(BrakeCause::CommandStale),
+        "commands answering a stuck sample kept the drive running"
+    );
+}
