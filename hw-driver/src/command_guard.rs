@@ -423,4 +423,32 @@ mod tests {
         g.on_command(&cmd(2, command_flags::ENABLE), MS, &mut ev);
         assert!(matches!(g.decide(MS, &mut ev), Decision::Apply(_)));
     }
+
+    #[test]
+    fn f08_invalid_commands_interleaved_with_valid_ones_trip_the_limit() {
+        let mut bad = cmd(0, command_flags::ENABLE);
+        bad.tau[0] = f64::NAN;
+        // Every other command is garbage: a valid one (or a duplicate) between them resets
+        // the in-a-row count, so only a window sees it.
+        for repeat_instead in [false, true] {
+            let (mut g, mut ev) = (CommandGuard::new(3 * MS, 3), log());
+            let mut seq = 1;
+            for k in 0..20u64 {
+                if k % 2 == 0 {
+                    g.on_command(&cmd(seq, command_flags::ENABLE), k * MS / 10, &mut ev);
+                    if !repeat_instead || k == 0 {
+                        seq += 1;
+                    }
+                } else {
+                    bad.header.sequence = 1000 + k;
+                    g.on_command(&bad, k * MS / 10, &mut ev);
+                }
+            }
+            assert_eq!(
+                g.state(),
+                DriveState::Braked(BrakeCause::InvalidCommands),
+                "10 invalid commands among 20 did not brake (duplicates between them: {repeat_instead})"
+            );
+        }
+    }
 }

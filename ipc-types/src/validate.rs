@@ -172,4 +172,18 @@ mod tests {
         assert_eq!(core::mem::size_of::<SensorFrame>() % 8, 0);
         assert_eq!(core::mem::size_of::<CommandFrame>() % 8, 0);
     }
+
+    #[test]
+    fn f08_motor_currents_are_validated_against_the_current_bound_not_the_torque_bound() {
+        let mut c = command();
+        c.mode = CommandMode::MotorCurrent as u32;
+        c.motor[0] = 2.0e3; // A: beyond MAX_ABS_CURRENT_A, within MAX_ABS_TORQUE_NM
+        assert!(
+            matches!(c.validate(), Err(FrameError::OutOfRange { field: "motor", limit, .. }) if limit == limits::MAX_ABS_CURRENT_A),
+            "a 2 kA current command passed validation: {:?}",
+            c.validate()
+        );
+        c.mode = CommandMode::MotorTorque as u32;
+        assert_eq!(c.validate(), Ok(()), "2 kN m is within the torque bound");
+    }
 }
