@@ -63,6 +63,8 @@ pub struct CommandGuard {
     excused_ns: u64,
     last_sequence: u64,
     consecutive_invalid: u32,
+    /// One bit per command received, newest in bit 0: set if it was invalid.
+    recent_invalid: u64,
     /// Valid commands accepted.
     pub accepted: u64,
     /// Invalid commands rejected.
@@ -71,6 +73,8 @@ pub struct CommandGuard {
     pub frames_lost: u64,
     /// Commands repeated with an old sequence number (ignored).
     pub duplicates: u64,
+    /// Commands not applied because they answer a sample older than the timeout.
+    pub old_sample: u64,
 }
 
 const SOURCE: EventSource = EventSource::Driver;
@@ -88,11 +92,29 @@ impl CommandGuard {
             excused_ns: 0,
             last_sequence: 0,
             consecutive_invalid: 0,
+            recent_invalid: 0,
             accepted: 0,
             rejected: 0,
             frames_lost: 0,
             duplicates: 0,
+            old_sample: 0,
         }
+    }
+
+    /// Invalid commands among the last [`crate::INVALID_COMMAND_WINDOW`] received.
+    fn invalid_in_window(&self) -> u32 {
+        let window = crate::core::INVALID_COMMAND_WINDOW.min(64);
+        let mask = if window >= 64 {
+            u64::MAX
+        } else {
+            (1u64 << window) - 1
+        };
+        (self.recent_invalid & mask).count_ones()
+    }
+
+    /// Records one received command in the window (`invalid`: it failed validation).
+    fn remember(&mut self, invalid: bool) {
+        self.recent_invalid = self.recent_invalid << 1 | u64::from(invalid);
     }
 
     /// The current state.
@@ -107,7 +129,9 @@ impl CommandGuard {
 
     /// Takes one received command at `now_ns`. Returns true if it was accepted as fresh.
     pub fn on_command(&mut self, frame: &CommandFrame, now_ns: u64, events: &mut EventLog) -> bool {
-        if frame.validate().is_err() {
+        let invalid = frame.validate().is_err();
+        self.remember(invalid);
+        if invalid {
             self.rejected += 1;
             self.consecutive_invalid = self.consecutive_invalid.saturating_add(1);
             if self.consecutive_invalid == 1 {
@@ -119,7 +143,8 @@ impl CommandGuard {
                     value: 0.0,
                 });
             }
-            if self.consecutive_invalid >= self.invalid_limit
+            if (self.consecutive_invalid >= self.invalid_limit
+                || self.invalid_in_window() >= self.invalid_limit)
                 && self.state != DriveState::Braked(BrakeCause::InvalidCommands)
             {
                 self.state = DriveState::Braked(BrakeCause::InvalidCommands);
@@ -127,7 +152,7 @@ impl CommandGuard {
                     t_ns: now_ns,
                     source: SOURCE,
                     kind: EventKind::Drive(DriveEvent::InvalidCommand),
-                    reason: "braking: invalid commands in a row reached the limit",
+                    reason: "braking: invalid commands in a row, or among the last 64, reached the limit",
                     value: f64::from(self.consecutive_invalid),
                 });
             }
@@ -188,6 +213,7 @@ impl CommandGuard {
     /// invalid commands. A controller that sends the wrong mode is misconfigured; waiting for
     /// more of them would only delay the brake.
     pub fn refuse(&mut self, now_ns: u64, events: &mut EventLog, reason: &'static str) {
+        self.remember(true);
         self.rejected += 1;
         self.consecutive_invalid = self.consecutive_invalid.saturating_add(1);
         if self.state != DriveState::Braked(BrakeCause::InvalidCommands) {
@@ -200,6 +226,15 @@ impl CommandGuard {
                 value: f64::from(self.consecutive_invalid),
             });
         }
+    }
+
+    /// A valid command that answers a sample older than the command timeout arrived (the
+    /// core judged it): not applied and not fresh (the timeout runs on), but its sequence
+    /// number is taken, so that the next command is not counted as a gap or a repeat.
+    pub fn on_old_sample(&mut self, frame: &CommandFrame) {
+        self.remember(false);
+        self.old_sample += 1;
+        self.last_sequence = self.last_sequence.max(frame.header.sequence);
     }
 
     /// Commands now come from a new controller process, which numbers its frames from 1:

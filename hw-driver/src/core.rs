@@ -8,9 +8,12 @@
 //!    the newest command, round trip, frames lost, drive state, sensors present) through the
 //!    [`Port`], or nothing if the hardware has no new sample;
 //! 2. take every command the port holds: a mode the hardware does not accept is refused
-//!    (counted invalid, brake); the rest go through the [`CommandGuard`];
-//! 3. command watchdog (and the port's peer watch), then apply the newest command (zero-order
-//!    hold until the next tick) or brake.
+//!    (counted invalid, brake); a command computed from a sample older than the command
+//!    timeout is not applied (counted, and it does not refresh the timeout); the rest go
+//!    through the [`CommandGuard`];
+//! 3. command watchdog (and the port's peer watch), then apply the newest command, clamped to
+//!    the drive's own [`crate::ActuatorLimits`] (zero-order hold until the next tick), or
+//!    brake.
 //!
 //! Hardware errors: transient ones are counted and the tick goes on; a fatal one safe-stops
 //! the hardware and ends the tick with the error. The core safe-stops and deactivates the
@@ -28,6 +31,13 @@ use ipc_types::{command_flags, CommandFrame, CommandMode, SensorFrame};
 /// cannot turn into a noticeable motion. Three in a row is a controller that sends garbage,
 /// not noise, and at most three periods of hold pass before the brake.
 pub const INVALID_COMMAND_LIMIT: u32 = 3;
+
+/// The invalid-command limit also counts over the last this many commands (valid, invalid or
+/// repeated), so that garbage interleaved with valid frames brakes too: a valid frame between
+/// two corrupt ones resets the in-a-row count, but a link that corrupts 3 in 64 (about 5 %,
+/// 64 ms at 1 kHz) is broken, not noisy; shared memory between two processes of the same build
+/// corrupts none.
+pub const INVALID_COMMAND_WINDOW: u32 = 64;
 
 /// The plant's first tick on the simulated clock of offline runs (ns). Any non-zero origin
 /// would do: 0 means "none yet" on the wire (echo sample time, round trip), so the first
@@ -107,6 +117,8 @@ pub struct CoreCounters {
     pub transient_errors: u64,
     /// Commands refused because the hardware does not accept their mode.
     pub refused_mode: u64,
+    /// Ticks whose actuation the drive's own limits clamped.
+    pub clamped_ticks: u64,
 }
 
 const SOURCE: EventSource = EventSource::Driver;
@@ -126,6 +138,8 @@ pub struct DriverCore<H: Hardware, C: Clock> {
     echo_sample_ns: u64,
     round_trip_ns: u64,
     controller_pid: u32,
+    /// Time of the newest sample published (ns; 0: none yet).
+    newest_sample_ns: u64,
 }
 
 impl<H: Hardware, C: Clock> DriverCore<H, C> {
@@ -152,6 +166,7 @@ impl<H: Hardware, C: Clock> DriverCore<H, C> {
             echo_sample_ns: 0,
             round_trip_ns: 0,
             controller_pid: 0,
+            newest_sample_ns: 0,
         })
     }
 
@@ -181,6 +196,7 @@ impl<H: Hardware, C: Clock> DriverCore<H, C> {
                 f.round_trip_ns = self.round_trip_ns;
                 f.command_frames_lost = self.guard.frames_lost;
                 f.header.publish_time_ns = self.clock.now_ns();
+                self.newest_sample_ns = s.t_ns;
                 port.publish(&f);
                 self.counters.sensor_frames += 1;
                 report.published = true;
@@ -204,6 +220,10 @@ impl<H: Hardware, C: Clock> DriverCore<H, C> {
         }
         match self.guard.decide(rx_ns, &mut self.events) {
             Decision::Apply(a) => {
+                let (a, clamped) = self.caps.limits.clamp(&a);
+                if clamped {
+                    self.counters.clamped_ticks += 1;
+                }
                 if let Err(e) = self.hw.write(&a, at.release_ns) {
                     self.on_error(e, rx_ns)?;
                 }
@@ -241,6 +261,10 @@ impl<H: Hardware, C: Clock> DriverCore<H, C> {
             );
             return new_controller;
         }
+        if wants_motion && !self.answers_a_recent_sample(cmd, rx_ns) {
+            self.guard.on_old_sample(cmd);
+            return new_controller;
+        }
         if self.guard.on_command(cmd, rx_ns, &mut self.events) {
             self.echo_sequence = cmd.header.sequence;
             self.echo_sample_ns = cmd.header.sample_time_ns;
@@ -251,6 +275,20 @@ impl<H: Hardware, C: Clock> DriverCore<H, C> {
             report.commands += 1;
         }
         new_controller
+    }
+
+    /// True if `cmd` answers a sample this core published no longer ago than the command
+    /// timeout. A command is the controller's reaction to the arm's state at that sample; the
+    /// command timeout is already the longest the drive may go on without a fresh reaction (and
+    /// the stopping distance that allows is what justifies it), so a command reacting to an
+    /// older state is no fresher than silence: a controller whose sensor path is stuck (new
+    /// sequence numbers, the same old sample) brakes after the timeout like a silent one. A
+    /// command that answers no sample (0) or one not yet published is not an answer at all.
+    fn answers_a_recent_sample(&self, cmd: &CommandFrame, rx_ns: u64) -> bool {
+        let answered = cmd.header.echo_sample_time_ns;
+        answered != 0
+            && answered <= self.newest_sample_ns
+            && rx_ns.saturating_sub(answered) <= self.cfg.command_timeout_ns
     }
 
     fn on_error(&mut self, e: HwError, now_ns: u64) -> Result<(), HwError> {

@@ -258,6 +258,8 @@ pub fn run_driver_with<H: Hardware>(
         no_sample_ticks: counters.no_sample_ticks,
         hardware_transient_errors: counters.transient_errors,
         refused_mode_commands: counters.refused_mode,
+        old_sample_commands: guard.old_sample,
+        clamped_ticks: counters.clamped_ticks,
         tick_latency_us: tick_latency.percentiles_us(),
         round_trip_us: round_trip.percentiles_us(),
         rt,

@@ -88,7 +88,7 @@ impl ModeSet {
 }
 
 /// What a backend can do, fixed from `configure` on.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Capabilities {
     /// Command modes `write` accepts; the core refuses any other (counted invalid, brake).
     pub modes: ModeSet,
@@ -96,6 +96,53 @@ pub struct Capabilities {
     pub sensors: u32,
     /// Longest `read` may block (ns), its own device transfer included (see the contract).
     pub max_read_block_ns: u64,
+    /// The drive's own actuator limits: the core clamps every actuation to them before
+    /// `write`, whatever the controller asked for.
+    pub limits: ActuatorLimits,
+}
+
+/// The largest magnitude the drive delivers per output, in the units of the mode that uses
+/// it (each from the plant's own config: a drive's rating, not a controller's wish).
+///
+/// Clamped, not refused: a drive at its limit saturates (its current loop can deliver no
+/// more), and that is what a real one does with an over-limit reference. Saturation keeps the
+/// arm under the controller's closed loop, which sees the applied torque in the next sensor
+/// frame and whose own watchdog judges its demands; braking instead would turn every
+/// transient that touches the rating into a stop. A command that is nonsense, not merely
+/// large, is refused earlier by frame validation (NaN, out of range) and brakes.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ActuatorLimits {
+    /// |tau| per joint (N m) in [`CommandMode::JointTorque`].
+    pub joint_torque_nm: [f64; 2],
+    /// |motor| per motor in [`CommandMode::MotorTorque`] (N m) or
+    /// [`CommandMode::MotorCurrent`] (A), whichever mode the backend takes.
+    pub motor: [f64; 4],
+}
+
+impl ActuatorLimits {
+    /// `a` clamped to these limits, and whether anything was clamped.
+    pub fn clamp(&self, a: &Actuation) -> (Actuation, bool) {
+        let mut out = *a;
+        let mut clamped = false;
+        let mut cut = |v: &mut f64, lim: f64| {
+            let c = v.clamp(-lim, lim);
+            clamped |= c != *v;
+            *v = c;
+        };
+        match a.mode {
+            CommandMode::JointTorque => {
+                for (v, &lim) in out.tau.iter_mut().zip(&self.joint_torque_nm) {
+                    cut(v, lim);
+                }
+            }
+            CommandMode::MotorTorque | CommandMode::MotorCurrent => {
+                for (v, &lim) in out.motor.iter_mut().zip(&self.motor) {
+                    cut(v, lim);
+                }
+            }
+        }
+        (out, clamped)
+    }
 }
 
 impl Capabilities {

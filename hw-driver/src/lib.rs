@@ -18,13 +18,13 @@ pub mod timing_log;
 
 pub use crate::core::{
     CoreConfig, CoreCounters, DriverCore, Port, TickReport, TickTime, EVENT_CAPACITY,
-    INVALID_COMMAND_LIMIT, T0_NS,
+    INVALID_COMMAND_LIMIT, INVALID_COMMAND_WINDOW, T0_NS,
 };
 pub use command_guard::{BrakeCause, CommandGuard, Decision, DriveState};
 pub use driver_loop::{run_driver, run_driver_with, DriverConfig};
 pub use error::{DriverError, HwError, Severity};
 pub use hardware::{
-    sensors, Actuation, Capabilities, Hardware, ModeSet, ReadOutcome, Sample, SensorReading,
+    sensors, Actuation, ActuatorLimits, Capabilities, Hardware, ModeSet, ReadOutcome, Sample, SensorReading,
     AUX_LEN,
 };
 pub use options::DriverOptions;

@@ -9,7 +9,7 @@
 
 use crate::error::{HwError, Severity};
 use crate::hardware::{
-    sensors, Actuation, Capabilities, Hardware, ModeSet, ReadOutcome, Sample, SensorReading,
+    sensors, Actuation, ActuatorLimits, Capabilities, Hardware, ModeSet, ReadOutcome, Sample, SensorReading,
 };
 use ipc_types::CommandMode;
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -115,6 +115,11 @@ pub const MOCK_CAPABILITIES: Capabilities = Capabilities {
     modes: ModeSet::only(CommandMode::JointTorque),
     sensors: sensors::JOINT_VELOCITY,
     max_read_block_ns: 100_000,
+    // A test rig's drive rating: 1 N m per joint (the motor outputs are unused).
+    limits: ActuatorLimits {
+        joint_torque_nm: [1.0; 2],
+        motor: [0.0; 4],
+    },
 };
 
 impl Hardware for MockHardware {

@@ -29,6 +29,14 @@ pub struct DriverReport {
     /// Commands refused because the hardware does not accept their mode (braked).
     #[serde(default)]
     pub refused_mode_commands: u64,
+    /// Valid commands not applied because they answered a sensor sample older than the
+    /// command timeout (a stuck sensor path on the controller's side).
+    #[serde(default)]
+    pub old_sample_commands: u64,
+    /// Ticks whose actuation the drive's own limits clamped (the controller asked for more
+    /// than the drive's rating).
+    #[serde(default)]
+    pub clamped_ticks: u64,
     /// Tick wake-up latency (µs).
     pub tick_latency_us: Percentiles,
     /// Round trip: command received − sample time of the sensor frame it echoes (µs).

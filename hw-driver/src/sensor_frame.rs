@@ -74,6 +74,7 @@ mod tests {
             modes: ModeSet::only(CommandMode::JointTorque),
             sensors,
             max_read_block_ns: 1,
+            limits: crate::mock::MOCK_CAPABILITIES.limits,
         }
     }
 

@@ -267,10 +267,12 @@ fn f06_a_stop_the_controller_asked_for_stays_braked_for_any_enable_without_rearm
     port.inbox.push_back(stop);
     tick(&mut c, &mut port, 2).unwrap();
     // The same controller, then a new one, send ENABLE without REARM.
+    let last = *port.frames.last().unwrap();
     port.inbox
-        .push_back(command(3, &f1, CommandMode::JointTorque));
+        .push_back(command(3, &last, CommandMode::JointTorque));
     tick(&mut c, &mut port, 3).unwrap();
-    let mut other = command(1, &f1, CommandMode::JointTorque);
+    let last = *port.frames.last().unwrap();
+    let mut other = command(1, &last, CommandMode::JointTorque);
     other.header.sender_pid = 43;
     port.inbox.push_back(other);
     tick(&mut c, &mut port, 4).unwrap();
@@ -280,7 +282,8 @@ fn f06_a_stop_the_controller_asked_for_stays_braked_for_any_enable_without_rearm
         "an ENABLE without REARM released the stop the controller asked for"
     );
     assert!(port.frames[4].has(sensor_status::BRAKED | sensor_status::STOP_REQUESTED));
-    let mut rearm = command(2, &f1, CommandMode::JointTorque);
+    let last = *port.frames.last().unwrap();
+    let mut rearm = command(2, &last, CommandMode::JointTorque);
     rearm.header.sender_pid = 43;
     rearm.flags |= command_flags::REARM;
     port.inbox.push_back(rearm);
@@ -382,4 +385,18 @@ fn f04_a_command_computed_from_a_too_old_sample_is_not_applied_and_brakes_as_sta
         DriveState::Braked(BrakeCause::CommandStale),
         "commands answering a stuck sample kept the drive running"
     );
+    assert!(c.guard().old_sample > 0);
+}
+
+#[test]
+fn f08_an_actuation_beyond_the_drives_limit_is_clamped_to_it_and_counted() {
+    let (mut c, mut port, _, f1) = after_first_tick(MockHardware::new());
+    let mut big = command(1, &f1, CommandMode::JointTorque);
+    big.tau = [5.0, -0.5];
+    port.inbox.push_back(big);
+    tick(&mut c, &mut port, 1).unwrap();
+    tick(&mut c, &mut port, 2).unwrap();
+    // The mock's drive rating is 1 N m per joint.
+    assert_eq!(port.frames[2].applied_tau, [1.0, -0.5]);
+    assert_eq!(c.counters().clamped_ticks, 2);
 }

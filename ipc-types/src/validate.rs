@@ -77,7 +77,14 @@ impl CommandFrame {
             });
         }
         check("tau", &self.tau, MAX_ABS_TORQUE_NM)?;
-        check("motor", &self.motor, MAX_ABS_TORQUE_NM)?;
+        // `motor` holds currents (A) in MotorCurrent mode and torques (N m) otherwise: each
+        // against its own bound (the drive's real limit is the plant's, see hw-driver).
+        let motor_limit = if self.mode == CommandMode::MotorCurrent as u32 {
+            MAX_ABS_CURRENT_A
+        } else {
+            MAX_ABS_TORQUE_NM
+        };
+        check("motor", &self.motor, motor_limit)?;
         check("pointer", &self.pointer, MAX_ABS_POINTER)?;
         Ok(())
     }

@@ -14,7 +14,7 @@ use crate::error::PlantBuildError;
 use crate::plant::EmulatedPlant;
 use arm_model::{ArmParams, ArmState, Vec2};
 use hw_driver::{
-    sensors, Actuation, Capabilities, Hardware, HwError, ModeSet, ReadOutcome, Sample,
+    sensors, Actuation, ActuatorLimits, Capabilities, Hardware, HwError, ModeSet, ReadOutcome, Sample,
     SensorReading,
 };
 use ipc_types::CommandMode;
@@ -55,6 +55,8 @@ pub struct DualWormEmulator {
     last_sample_ns: Option<u64>,
     pointer: [f64; 2],
     handle: HandleState,
+    /// The largest worm motor torque the drive delivers (N m): K_t at the current limit.
+    motor_torque_limit_nm: f64,
     /// Periods integrated so far.
     pub periods: u64,
 }
@@ -78,6 +80,8 @@ impl DualWormEmulator {
             last_sample_ns: None,
             pointer: [0.0; 2],
             handle,
+            motor_torque_limit_nm: spec.plant.motor.torque_constant
+                * spec.plant.motor.current_limit_a,
             periods: 0,
         }
     }
@@ -159,6 +163,11 @@ impl Hardware for DualWormEmulator {
             sensors: RIG_SENSORS,
             // One period of physics and of the virtual operator is integrated inside `read`.
             max_read_block_ns: self.period_ns / 2,
+            limits: ActuatorLimits {
+                // Joint torques are not an output of this rig.
+                joint_torque_nm: [0.0; 2],
+                motor: [self.motor_torque_limit_nm; 4],
+            },
         }
     }
 

@@ -33,10 +33,22 @@ pub struct RigidPlantConfig {
     /// Seeded sensor noise.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub noise: Option<NoiseConfig>,
+    /// The joint drives' torque rating (N m per joint): every joint torque the rigid arm is
+    /// given is clamped to it before it reaches the physics (the Micro-Box rig's limit is its
+    /// motors' `current_limit_a`).
+    #[serde(default = "default_drive_torque_limit")]
+    pub drive_torque_limit_nm: [f64; 2],
 }
 
 fn default_substeps() -> u32 {
     10
+}
+
+/// ASSUMPTION (no paper gives the rigid arm's drive rating): 10 N m per joint, twice the
+/// scenarios' controller `tau_max` of 5 N m, so that a correct controller never meets it and
+/// a broken one is still held to a torque the arm's drives could deliver.
+fn default_drive_torque_limit() -> [f64; 2] {
+    [10.0, 10.0]
 }
 
 /// Encoders need at least one count per quadrant.
@@ -64,6 +76,16 @@ impl RigidPlantConfig {
             ));
         }
         validate_encoder(self.encoder_counts_per_rev, file)?;
+        for (j, &t) in self.drive_torque_limit_nm.iter().enumerate() {
+            if !(t.is_finite() && t > 0.0) {
+                return Err(invalid(
+                    file,
+                    "plant.drive_torque_limit_nm",
+                    format!("{t} (joint {})", j + 1),
+                    "must be a finite torque > 0 N m per joint",
+                ));
+            }
+        }
         if let Some(f) = &self.friction {
             all_non_negative(file, "plant.friction.viscous", &f.viscous, "N m s/rad")?;
             all_non_negative(file, "plant.friction.coulomb", &f.coulomb, "N m")?;

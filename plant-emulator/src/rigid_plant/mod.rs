@@ -22,7 +22,7 @@ use crate::plant::EmulatedPlant;
 use crate::rigid_arm::RigidArm;
 use arm_model::{ArmState, Vec2};
 use hw_driver::{
-    sensors, Actuation, Capabilities, Hardware, HwError, ModeSet, ReadOutcome, Sample,
+    sensors, Actuation, ActuatorLimits, Capabilities, Hardware, HwError, ModeSet, ReadOutcome, Sample,
     SensorReading,
 };
 use ipc_types::CommandMode;
@@ -54,6 +54,7 @@ pub struct RigidPlant<D> {
     encoder: Encoder,
     velocity_sensor: bool,
     noise: Option<(NoiseConfig, NoiseSource)>,
+    limits: ActuatorLimits,
     period_ns: u64,
     last_sample_ns: Option<u64>,
     periods: u64,
@@ -88,6 +89,12 @@ impl<D: Drive> RigidPlant<D> {
                 .noise
                 .as_ref()
                 .map(|n| (n.clone(), NoiseSource::new(n.seed))),
+            limits: ActuatorLimits {
+                joint_torque_nm: p.drive_torque_limit_nm,
+                motor: p.motors.as_ref().map_or([0.0; 4], |m| {
+                    [m.current_limit_a, m.current_limit_a, 0.0, 0.0]
+                }),
+            },
             period_ns: s.timing.period_ns(),
             last_sample_ns: None,
             periods: 0,
@@ -174,6 +181,7 @@ impl<D: Drive> Hardware for RigidPlant<D> {
             // One period of physics is integrated inside `read`; it must end well within the
             // period so that the tick can still publish, take commands and apply them.
             max_read_block_ns: self.period_ns / 2,
+            limits: self.limits,
         }
     }
 
