@@ -102,12 +102,12 @@ fn f08_a_joint_torque_beyond_the_rigid_arms_drive_limit_is_clamped_to_it() {
     tick(&mut c, &mut port, 1, period);
     tick(&mut c, &mut port, 2, period);
     let applied = port.frames[2].applied_tau;
-    // The rigid arm's default drive limit (rigid_plant/config.rs, an ASSUMPTION) is 10 N m.
+    // The rigid arm's default drive limit (rigid_plant/config.rs, an ASSUMPTION) is 100 N m.
     assert!(
-        applied[0].abs() <= 10.0 && applied[1].abs() <= 10.0,
+        applied[0].abs() <= 100.0 && applied[1].abs() <= 100.0,
         "the rigid arm applied {applied:?} N m: no plant-side actuator limit"
     );
-    assert_eq!(applied, [10.0, -10.0], "clamped to the limit, not refused");
+    assert_eq!(applied, [100.0, -100.0], "clamped to the limit, not refused");
 }
 
 #[test]

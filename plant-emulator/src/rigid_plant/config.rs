@@ -44,11 +44,13 @@ fn default_substeps() -> u32 {
     10
 }
 
-/// ASSUMPTION (no paper gives the rigid arm's drive rating): 10 N m per joint, twice the
-/// scenarios' controller `tau_max` of 5 N m, so that a correct controller never meets it and
-/// a broken one is still held to a torque the arm's drives could deliver.
+/// ASSUMPTION (no paper gives the rigid arm's drive rating): 100 N m per joint, about three
+/// times the largest demand of a built-in scenario that converges (31.5 N m at joint 1 of
+/// `suresh-matsuoka`, from `armloop simulate`'s telemetry), so that a correct controller never
+/// meets it and a broken one is still held to a torque such drives could deliver. A real
+/// arm's plant table sets its drives' rating here.
 fn default_drive_torque_limit() -> [f64; 2] {
-    [10.0, 10.0]
+    [100.0, 100.0]
 }
 
 /// Encoders need at least one count per quadrant.
