@@ -20,9 +20,9 @@ pub trait EmulatedPlant: Hardware {
     /// The links' true joint state now (rad, rad/s), not what the encoders say.
     fn true_state(&self) -> ArmState;
 
-    /// Largest joint displacement seen while a brake held (rad); 0 for a plant without a
-    /// brake of its own (the worm-driven rigs self-lock; their motion truth is
-    /// [`EmulatedPlant::motion_truth`]).
+    /// Largest joint displacement while braked (rad), from the integrated state: the rigid
+    /// arms' holding brakes (from where each joint came to rest), the worm-driven rigs' drive
+    /// travel with the motors cut (the worms self-lock); 0 for a brake that holds.
     fn moved_while_braked_rad(&self) -> f64 {
         0.0
     }

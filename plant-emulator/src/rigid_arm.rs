@@ -1,7 +1,9 @@
 //! The rigid-arm plant: the arm-model dynamics integrated with fixed RK4 sub-steps under a
-//! zero-order-held joint torque, with an ideal holding brake.
+//! zero-order-held joint torque, and a holding brake per joint that the physics integrates
+//! against while engaged (`rigid_plant::brake`).
 
 use crate::loads::Loads;
+use crate::rigid_plant::HoldingBrake;
 use arm_model::{Arm, ArmParams, ArmState, Vec2};
 
 /// The rigid 2-link arm, torques applied directly at the joints (SEEDS-SPEC §0.2).
@@ -12,14 +14,14 @@ pub struct RigidArm {
     tau: Vec2,
     braked: bool,
     substeps: u32,
-    q_at_brake: Vec2,
-    moved_while_braked: f64,
+    holding_brake: HoldingBrake,
     /// Friction, disturbance and motors beyond the plain arm (none by default).
     loads: Loads,
 }
 
 impl RigidArm {
-    /// The arm at rest at `q0` with velocity `dq0`, braked until the first torque is applied.
+    /// The arm at `q0` with velocity `dq0`, braked until the first torque is applied, with an
+    /// ideal brake (see [`RigidArm::with_brake`]).
     pub fn new(params: &ArmParams, q0: [f64; 2], dq0: [f64; 2], substeps: u32) -> Self {
         Self {
             arm: Arm::new(params),
@@ -30,8 +32,7 @@ impl RigidArm {
             tau: Vec2::zeros(),
             braked: true,
             substeps: substeps.max(1),
-            q_at_brake: Vec2::new(q0[0], q0[1]),
-            moved_while_braked: 0.0,
+            holding_brake: HoldingBrake::ideal(),
             loads: Loads::default(),
         }
     }
@@ -40,6 +41,17 @@ impl RigidArm {
     pub fn with_loads(mut self, loads: Loads) -> Self {
         self.loads = loads;
         self
+    }
+
+    /// The same arm with `brake` as its holding brakes.
+    pub fn with_brake(mut self, brake: HoldingBrake) -> Self {
+        self.holding_brake = brake;
+        self
+    }
+
+    /// The holding brakes (their holding torque, what they let through).
+    pub fn holding_brake_mut(&mut self) -> &mut HoldingBrake {
+        &mut self.holding_brake
     }
 
     /// The loads (motor currents, motion time).
@@ -56,7 +68,7 @@ impl RigidArm {
     /// the brake.
     pub fn set_motor_currents(&mut self, i_ref: Vec2) {
         self.loads.set_current_reference(i_ref);
-        self.braked = false;
+        self.release();
     }
 
     /// The arm model.
@@ -88,33 +100,40 @@ impl RigidArm {
     /// Applies `tau` (N m) from now on and releases the brake.
     pub fn set_torque(&mut self, tau: Vec2) {
         self.tau = tau;
+        self.release();
+    }
+
+    fn release(&mut self) {
+        if self.braked {
+            self.holding_brake.released();
+        }
         self.braked = false;
     }
 
-    /// Zero torque and the holding brake. ASSUMPTION: an ideal holding brake that stops the
-    /// joints at once and holds them (a drive's brake, not a damper).
+    /// Zero torque and the holding brakes engaged: the joints decelerate under the brakes'
+    /// holding torque (no velocity is removed by fiat) and are held where they stop, as far as
+    /// the holding torque holds them.
     pub fn brake(&mut self) {
-        if !self.braked {
-            self.q_at_brake = self.state.q;
-        }
         self.tau = Vec2::zeros();
         self.braked = true;
-        self.state.dq = Vec2::zeros();
         self.loads.stop();
     }
 
-    /// Plant truth: the largest joint displacement (rad) seen while the brake held, measured
-    /// from where each braking began (what a safety test checks, not what a sensor says).
+    /// Plant truth: the largest joint displacement (rad) from where the engaged brake brought
+    /// each joint to rest, from the integrated state (what a safety test checks, not what a
+    /// sensor says): a brake that slips or lets go shows here; the stopping travel before the
+    /// joint first came to rest does not count.
     pub fn moved_while_braked_rad(&self) -> f64 {
-        self.moved_while_braked
+        self.holding_brake.moved_rad()
     }
 
     /// Advances the plant by `dt` seconds.
     pub fn step(&mut self, dt: f64) {
         if self.braked {
-            self.state.dq = Vec2::zeros();
-            let moved = (self.state.q - self.q_at_brake).abs().max();
-            self.moved_while_braked = self.moved_while_braked.max(moved);
+            let h = dt / f64::from(self.substeps);
+            for _ in 0..self.substeps {
+                self.state = self.holding_brake.step(&self.arm, self.state, h);
+            }
             return;
         }
         self.state = if self.loads.is_plain() {

@@ -76,3 +76,55 @@ fn f14_a_brake_too_weak_for_gravity_shows_as_motion_while_braked() {
     );
     assert!(q[0] < -0.1, "joint 1 did not fall (q = {q:?})");
 }
+
+/// The worm-driven rig `name` with its motors cut for `seconds` while its virtual operator
+/// pushes the handle: the drive travel with the motors cut (rad) and the largest handle force
+/// seen (N).
+fn worm_rig_unpowered(name: &str, seconds: f64) -> (f64, f64) {
+    let s = Scenario::builtin(name).unwrap();
+    let period_ns = s.timing.period_ns();
+    let plant: Box<dyn EmulatedPlant> = registry::build(&s).unwrap_or_else(|e| panic!("{e}"));
+    let cfg = CoreConfig {
+        period_ns,
+        command_timeout_ns: 100 * period_ns,
+        invalid_command_limit: 3,
+        sender_pid: 1,
+    };
+    let mut core = DriverCore::start(plant, SimulatedClock { now_ns: T0_NS }, cfg).unwrap();
+    let mut port = Frames(0.0);
+    for k in 0..=(seconds * 1e9 / period_ns as f64) as u64 {
+        let release_ns = T0_NS + k * period_ns;
+        core.clock_mut().now_ns = release_ns;
+        core.tick(
+            TickTime {
+                release_ns,
+                skipped: 0,
+            },
+            &mut port,
+        )
+        .unwrap();
+    }
+    (core.hardware().moved_while_braked_rad(), port.0)
+}
+
+/// Keeps the largest handle force the frames report.
+struct Frames(f64);
+
+impl Port for Frames {
+    fn publish(&mut self, frame: &SensorFrame) {
+        self.0 = self.0.max(frame.handle_force[0].hypot(frame.handle_force[1]));
+    }
+    fn next_command(&mut self) -> Option<CommandFrame> {
+        None
+    }
+}
+
+#[test]
+fn f14_the_worm_rigs_measure_drive_travel_with_the_motors_cut_and_their_worms_hold() {
+    for name in ["reedman-pointer", "reedman-single-worm"] {
+        let (moved, force) = worm_rig_unpowered(name, 3.0);
+        eprintln!("{name}: drive travel unpowered {moved} rad, handle force up to {force} N");
+        assert!(force > 1.0, "{name}: the operator never pushed ({force} N)");
+        assert_eq!(moved, 0.0, "{name}: the worms gave way with the motors cut");
+    }
+}

@@ -57,6 +57,12 @@ pub struct DualWormEmulator {
     handle: HandleState,
     /// The largest worm motor torque the drive delivers (N m): K_t at the current limit.
     motor_torque_limit_nm: f64,
+    /// The motors are cut (`safe_stop`, or not yet powered): the worms alone hold the arm.
+    unpowered: bool,
+    /// Drive travel per joint since the motors were last cut (rad).
+    travel_unpowered: [f64; 2],
+    /// Largest of those since the start (rad): the self-lock's truth.
+    moved_unpowered: f64,
     /// Periods integrated so far.
     pub periods: u64,
 }
@@ -82,6 +88,9 @@ impl DualWormEmulator {
             handle,
             motor_torque_limit_nm: spec.plant.motor.torque_constant
                 * spec.plant.motor.current_limit_a,
+            unpowered: true,
+            travel_unpowered: [0.0; 2],
+            moved_unpowered: 0.0,
             periods: 0,
         }
     }
@@ -123,6 +132,15 @@ impl DualWormEmulator {
         self.arm.step(dt);
         self.periods += 1;
         self.truth.record(&self.arm, self.handle);
+        if self.unpowered {
+            // Drive motion (the wheel following a worm that gave way, not elastic deflection
+            // or backlash travel) with the motors cut: the self-lock did not hold.
+            let m = self.truth.last_motion();
+            for n in 0..2 {
+                self.travel_unpowered[n] += m[n].abs();
+                self.moved_unpowered = self.moved_unpowered.max(self.travel_unpowered[n]);
+            }
+        }
     }
 
     /// Samples every sensor now (no time passes).
@@ -132,6 +150,8 @@ impl DualWormEmulator {
 
     /// Applies motor torques `[alpha1, beta1, alpha2, beta2]` (N m) and shows `pointer`.
     pub fn apply(&mut self, motor: [f64; 4], pointer: [f64; 2]) {
+        self.unpowered = false;
+        self.travel_unpowered = [0.0; 2];
         for n in 0..2 {
             for w in 0..2 {
                 self.arm.joint_mut(n).set_motor_torque(w, motor[2 * n + w]);
@@ -143,6 +163,13 @@ impl DualWormEmulator {
     /// Cuts every motor: the worms self-lock and hold the arm.
     pub fn unpower(&mut self) {
         self.arm.unpower();
+        self.unpowered = true;
+    }
+
+    /// Plant truth: the largest drive travel of a joint (rad) while the motors were cut,
+    /// from the integrated state: 0 while the worms self-lock as they must.
+    pub fn moved_while_unpowered_rad(&self) -> f64 {
+        self.moved_unpowered
     }
 
     /// The tip now (true, m).
@@ -244,6 +271,11 @@ impl EmulatedPlant for DualWormEmulator {
             DriveKind::DualWorm => PlantModel::DualWormArm,
             DriveKind::SingleWorm => PlantModel::SingleWormArm,
         }
+    }
+
+    /// The worms are the rig's brake: drive motion with the motors cut.
+    fn moved_while_braked_rad(&self) -> f64 {
+        self.moved_while_unpowered_rad()
     }
 
     fn periods_integrated(&self) -> u64 {

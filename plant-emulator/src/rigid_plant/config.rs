@@ -38,6 +38,12 @@ pub struct RigidPlantConfig {
     /// motors' `current_limit_a`).
     #[serde(default = "default_drive_torque_limit")]
     pub drive_torque_limit_nm: [f64; 2],
+    /// The joints' holding brakes: the most torque each holds (N m). Absent: the drive
+    /// torque limit, ASSUMPTION: a holding brake is sized at least to the torque its drive
+    /// can exert (spring-applied servo brakes are commonly rated at or above the motor's
+    /// torque), so that the arm's own drive cannot push through it either.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub brake_holding_torque_nm: Option<[f64; 2]>,
 }
 
 fn default_substeps() -> u32 {
@@ -67,6 +73,13 @@ pub fn validate_encoder(counts_per_rev: u32, file: &str) -> Result<(), ScenarioE
 }
 
 impl RigidPlantConfig {
+    /// The brakes' holding torque per joint (N m): `brake_holding_torque_nm`, or the drive
+    /// torque limit.
+    pub fn brake_holding_torque(&self) -> [f64; 2] {
+        self.brake_holding_torque_nm
+            .unwrap_or(self.drive_torque_limit_nm)
+    }
+
     /// Checks the parts, and the pairing of the plant with the controller's estimator.
     pub fn validate(&self, s: &Scenario, file: &str) -> Result<(), ScenarioError> {
         if !(1..=1000).contains(&self.substeps) {
@@ -78,14 +91,20 @@ impl RigidPlantConfig {
             ));
         }
         validate_encoder(self.encoder_counts_per_rev, file)?;
-        for (j, &t) in self.drive_torque_limit_nm.iter().enumerate() {
-            if !(t.is_finite() && t > 0.0) {
-                return Err(invalid(
-                    file,
-                    "plant.drive_torque_limit_nm",
-                    format!("{t} (joint {})", j + 1),
-                    "must be a finite torque > 0 N m per joint",
-                ));
+        let torques = [
+            ("plant.drive_torque_limit_nm", Some(self.drive_torque_limit_nm)),
+            ("plant.brake_holding_torque_nm", self.brake_holding_torque_nm),
+        ];
+        for (key, values) in torques {
+            for (j, &t) in values.iter().flatten().enumerate() {
+                if !(t.is_finite() && t > 0.0) {
+                    return Err(invalid(
+                        file,
+                        key,
+                        format!("{t} (joint {})", j + 1),
+                        "must be a finite torque > 0 N m per joint",
+                    ));
+                }
             }
         }
         if let Some(f) = &self.friction {

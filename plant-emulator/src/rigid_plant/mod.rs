@@ -5,9 +5,11 @@
 //! joints: [`JointTorques`] (the rigid arm) or [`MotorCurrents`] (the Micro-Box rig,
 //! `drives.rs`).
 
+mod brake;
 mod config;
 mod drives;
 
+pub use brake::HoldingBrake;
 pub use config::{
     validate_encoder, DriveKind, FrictionConfig, MotorConfig, NoiseConfig, RigidPlantConfig,
 };
@@ -80,7 +82,8 @@ impl<D: Drive> RigidPlant<D> {
             motors,
         );
         let plant = RigidArm::new(&s.arm, s.plant.initial_q, s.plant.initial_dq, p.substeps)
-            .with_loads(loads);
+            .with_loads(loads)
+            .with_brake(HoldingBrake::new(p.brake_holding_torque()));
         Self {
             plant,
             encoder: Encoder::new(p.encoder_counts_per_rev),
