@@ -24,8 +24,8 @@ pub use command_guard::{BrakeCause, CommandGuard, Decision, DriveState};
 pub use driver_loop::{run_driver, run_driver_with, DriverConfig};
 pub use error::{DriverError, HwError, Severity};
 pub use hardware::{
-    sensors, Actuation, ActuatorLimits, Capabilities, Hardware, ModeSet, ReadOutcome, Sample, SensorReading,
-    AUX_LEN,
+    sensors, Actuation, ActuatorLimits, Capabilities, Hardware, ModeSet, ReadOutcome, Sample,
+    SensorReading, AUX_LEN,
 };
 pub use options::DriverOptions;
 pub use report::DriverReport;

@@ -9,7 +9,8 @@
 
 use crate::error::{HwError, Severity};
 use crate::hardware::{
-    sensors, Actuation, ActuatorLimits, Capabilities, Hardware, ModeSet, ReadOutcome, Sample, SensorReading,
+    sensors, Actuation, ActuatorLimits, Capabilities, Hardware, ModeSet, ReadOutcome, Sample,
+    SensorReading,
 };
 use ipc_types::CommandMode;
 use std::sync::atomic::{AtomicU64, Ordering};

@@ -87,7 +87,11 @@ fn f08_a_command_in_a_mode_the_rigid_arm_does_not_take_is_refused_and_the_plant_
         c.guard().state(),
         DriveState::Braked(BrakeCause::InvalidCommands)
     );
-    assert_eq!(port.frames.len(), 6, "the plant kept sampling and publishing");
+    assert_eq!(
+        port.frames.len(),
+        6,
+        "the plant kept sampling and publishing"
+    );
     assert!(c.hardware().true_state().dq.norm() < 1e-12, "nothing moved");
 }
 
@@ -107,7 +111,11 @@ fn f08_a_joint_torque_beyond_the_rigid_arms_drive_limit_is_clamped_to_it() {
         applied[0].abs() <= 100.0 && applied[1].abs() <= 100.0,
         "the rigid arm applied {applied:?} N m: no plant-side actuator limit"
     );
-    assert_eq!(applied, [100.0, -100.0], "clamped to the limit, not refused");
+    assert_eq!(
+        applied,
+        [100.0, -100.0],
+        "clamped to the limit, not refused"
+    );
 }
 
 #[test]

@@ -112,7 +112,9 @@ struct Frames(f64);
 
 impl Port for Frames {
     fn publish(&mut self, frame: &SensorFrame) {
-        self.0 = self.0.max(frame.handle_force[0].hypot(frame.handle_force[1]));
+        self.0 = self
+            .0
+            .max(frame.handle_force[0].hypot(frame.handle_force[1]));
     }
     fn next_command(&mut self) -> Option<CommandFrame> {
         None

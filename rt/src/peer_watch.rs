@@ -263,7 +263,10 @@ mod tests {
             assert!(!w.is_dead(), "the new peer was taken for dead");
             second.kill().unwrap();
             second.wait().unwrap();
-            assert!(reports_death_within(&w, 2000), "the new peer's death was missed");
+            assert!(
+                reports_death_within(&w, 2000),
+                "the new peer's death was missed"
+            );
         }
     }
 

@@ -14,8 +14,8 @@ use crate::error::PlantBuildError;
 use crate::plant::EmulatedPlant;
 use arm_model::{ArmParams, ArmState, Vec2};
 use hw_driver::{
-    sensors, Actuation, ActuatorLimits, Capabilities, Hardware, HwError, ModeSet, ReadOutcome, Sample,
-    SensorReading,
+    sensors, Actuation, ActuatorLimits, Capabilities, Hardware, HwError, ModeSet, ReadOutcome,
+    Sample, SensorReading,
 };
 use ipc_types::CommandMode;
 use scenarios::{GuidedCircleConfig, PlantModel};
@@ -136,9 +136,9 @@ impl DualWormEmulator {
             // Drive motion (the wheel following a worm that gave way, not elastic deflection
             // or backlash travel) with the motors cut: the self-lock did not hold.
             let m = self.truth.last_motion();
-            for n in 0..2 {
-                self.travel_unpowered[n] += m[n].abs();
-                self.moved_unpowered = self.moved_unpowered.max(self.travel_unpowered[n]);
+            for (travel, motion) in self.travel_unpowered.iter_mut().zip(m) {
+                *travel += motion.abs();
+                self.moved_unpowered = self.moved_unpowered.max(*travel);
             }
         }
     }

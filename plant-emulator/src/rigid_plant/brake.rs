@@ -110,8 +110,16 @@ impl HoldingBrake {
                 // Try the failing joint(s) as the one that slips; both slip if neither works.
                 // (Stopping one joint at once may need more torque from the other than it
                 // holds, though it holds when the first only decelerates at its own limit.)
-                let first = if h0 { None } else { one_slips(0, 1).map(|a| (a, [false, true])) };
-                let second = if h1 { None } else { one_slips(1, 0).map(|a| (a, [true, false])) };
+                let first = if h0 {
+                    None
+                } else {
+                    one_slips(0, 1).map(|a| (a, [false, true]))
+                };
+                let second = if h1 {
+                    None
+                } else {
+                    one_slips(1, 0).map(|a| (a, [true, false]))
+                };
                 first.or(second).unwrap_or_else(|| {
                     let tau = Vec2::new(sat(0, need[0]), sat(1, need[1]));
                     (solve(&m, tau - bias), [false, false])
@@ -208,7 +216,10 @@ mod tests {
             .with_brake(HoldingBrake::new([0.5, 5.0]));
         arm.brake();
         arm.step(DT);
-        assert!(arm.state().dq[0] > 0.0, "a finite brake does not stop at once");
+        assert!(
+            arm.state().dq[0] > 0.0,
+            "a finite brake does not stop at once"
+        );
         for _ in 0..2000 {
             arm.step(DT);
         }

@@ -92,8 +92,14 @@ impl RigidPlantConfig {
         }
         validate_encoder(self.encoder_counts_per_rev, file)?;
         let torques = [
-            ("plant.drive_torque_limit_nm", Some(self.drive_torque_limit_nm)),
-            ("plant.brake_holding_torque_nm", self.brake_holding_torque_nm),
+            (
+                "plant.drive_torque_limit_nm",
+                Some(self.drive_torque_limit_nm),
+            ),
+            (
+                "plant.brake_holding_torque_nm",
+                self.brake_holding_torque_nm,
+            ),
         ];
         for (key, values) in torques {
             for (j, &t) in values.iter().flatten().enumerate() {

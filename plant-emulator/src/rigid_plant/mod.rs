@@ -24,8 +24,8 @@ use crate::plant::EmulatedPlant;
 use crate::rigid_arm::RigidArm;
 use arm_model::{ArmState, Vec2};
 use hw_driver::{
-    sensors, Actuation, ActuatorLimits, Capabilities, Hardware, HwError, ModeSet, ReadOutcome, Sample,
-    SensorReading,
+    sensors, Actuation, ActuatorLimits, Capabilities, Hardware, HwError, ModeSet, ReadOutcome,
+    Sample, SensorReading,
 };
 use ipc_types::CommandMode;
 use scenarios::{PlantModel, Scenario, ScenarioError};
