@@ -178,10 +178,12 @@ impl SensorWatchdog {
                     self.cycles_without_new = 0;
                     verdict = SensorVerdict::Fresh;
                     // The drive latched a brake of its own (our commands went stale or were
-                    // rejected): stop too, rather than command into a held arm.
+                    // rejected, or a stop it was asked for, by us or a controller before us,
+                    // still holds until a REARM): stop too, rather than command into a held arm.
                     let latched = f.has(sensor_status::BRAKED)
                         && (f.has(sensor_status::COMMAND_STALE)
-                            || f.has(sensor_status::INVALID_COMMANDS));
+                            || f.has(sensor_status::INVALID_COMMANDS)
+                            || f.has(sensor_status::STOP_REQUESTED));
                     if self.rearm_grace > 0 {
                         self.rearm_grace -= 1;
                         if !latched {
