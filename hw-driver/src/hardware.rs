@@ -25,7 +25,9 @@
 //!   exactly zero (`dq` = `None` without a velocity sensor), so that its absence shows on the
 //!   wire as a missing status bit and never as a plausible 0 N.
 //! * **accepted-modes-apply** — [`Capabilities::modes`] MUST list at least one mode, and a
-//!   finite, small actuation in every listed mode MUST be applied without error.
+//!   finite, small actuation in every listed mode MUST be applied without error; the drive's
+//!   [`Capabilities::limits`] of the outputs a listed mode uses MUST be finite and not
+//!   negative, at least one of them positive (the core clamps every actuation to them).
 //! * **refused-mode-errs** — `write` in a mode not listed MUST return
 //!   [`HwError::UnsupportedMode`] and apply nothing (the core refuses such commands before
 //!   `write`; this is defence in depth for a backend used without the core).

@@ -30,6 +30,8 @@ enum Fault {
     RefusesOwnMode,
     /// Declares joint torques only and takes any mode.
     AcceptsAnyMode,
+    /// Declares no drive limit for the joint torques it takes (infinite).
+    UnlimitedDrive,
     /// Panics when `safe_stop` is called while already stopped.
     PanickyStop,
     /// `activate` works once only.
@@ -64,6 +66,9 @@ impl Hardware for Broken {
         let mut caps = MOCK_CAPABILITIES;
         if self.fault == Fault::PhantomGauge {
             caps.sensors &= !sensors::JOINT_TORQUE;
+        }
+        if self.fault == Fault::UnlimitedDrive {
+            caps.limits.joint_torque_nm = [f64::INFINITY; 2];
         }
         caps
     }
@@ -153,6 +158,7 @@ fn each_broken_mock_fails_exactly_its_clause() {
         (Fault::NeverSamples, Clause::YieldsSamples),
         (Fault::PhantomGauge, Clause::ReadingMatchesCapabilities),
         (Fault::RefusesOwnMode, Clause::AcceptedModesApply),
+        (Fault::UnlimitedDrive, Clause::AcceptedModesApply),
         (Fault::AcceptsAnyMode, Clause::RefusedModeErrs),
         (Fault::PanickyStop, Clause::SafeStopIdempotent),
         (Fault::OneShotActivate, Clause::Reactivates),
@@ -160,6 +166,7 @@ fn each_broken_mock_fails_exactly_its_clause() {
     // One broken mock per clause, no clause left out.
     let mut covered: Vec<Clause> = cases.iter().map(|c| c.1).collect();
     covered.sort();
+    covered.dedup();
     assert_eq!(covered, Clause::ALL.to_vec());
     for (fault, clause) in cases {
         let report = conformance::run(|| Broken::new(fault), &suite());

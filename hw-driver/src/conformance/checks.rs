@@ -204,8 +204,26 @@ pub(super) fn check_modes<H: Hardware>(mut hw: H, _cfg: &SuiteConfig, r: &mut Co
     ) {
         return;
     }
-    let modes = hw.capabilities().modes;
+    let caps = hw.capabilities();
+    let modes = caps.modes;
     let _ = hw.read(MonotonicClock::now());
+    // The drive's own limits of the outputs each accepted mode uses: finite and positive, or
+    // the core's clamp before `write` would clamp nothing (or everything).
+    let limits = caps.limits;
+    for mode in every_mode().filter(|m| modes.contains(*m)) {
+        let (outputs, name): (&[f64], &str) = match mode {
+            CommandMode::JointTorque => (&limits.joint_torque_nm, "joint_torque_nm"),
+            CommandMode::MotorTorque | CommandMode::MotorCurrent => (&limits.motor, "motor"),
+        };
+        if !outputs.iter().any(|l| l.is_finite() && *l > 0.0)
+            || outputs.iter().any(|l| !l.is_finite() || *l < 0.0)
+        {
+            r.violate(
+                Clause::AcceptedModesApply,
+                format!("accepted mode {mode:?} has no finite positive drive limits ({name} = {outputs:?})"),
+            );
+        }
+    }
     if modes.is_empty() {
         r.violate(
             Clause::AcceptedModesApply,
