@@ -137,4 +137,6 @@ fn f08_a_motor_current_beyond_the_microbox_drives_limit_never_reaches_the_motors
             f.motor_current
         );
     }
+    // The reference itself was clamped to the drive's 3 A D/A full scale before `write`.
+    assert!(c.counters().clamped_ticks > 0);
 }

@@ -94,8 +94,12 @@ impl<D: Drive> RigidPlant<D> {
                 .map(|n| (n.clone(), NoiseSource::new(n.seed))),
             limits: ActuatorLimits {
                 joint_torque_nm: p.drive_torque_limit_nm,
+                // The Micro-Box drive takes current references up to its D/A's full scale
+                // (the D/A clips there anyway, so the clamp changes nothing the drive would
+                // have applied); the armature current itself is limited to `current_limit_a`
+                // by the drive, in the motor model, against the back-EMF of a voltage drive.
                 motor: p.motors.as_ref().map_or([0.0; 4], |m| {
-                    [m.current_limit_a, m.current_limit_a, 0.0, 0.0]
+                    [m.dac_full_scale_a, m.dac_full_scale_a, 0.0, 0.0]
                 }),
             },
             period_ns: s.timing.period_ns(),
