@@ -73,16 +73,23 @@ impl Drop for PeerWatch {
     }
 }
 
-/// SCHED_OTHER at nice 0 on every configured CPU: a thread inherits its spawner's policy and
-/// affinity, and the daemons spawn this one from their SCHED_FIFO loop thread pinned to the
-/// loop's CPU. Best effort: a failure leaves the inherited setting (the watcher mostly sleeps
-/// in poll, so even then it takes the loop's CPU only for microseconds).
+/// SCHED_OTHER on every configured CPU: a thread inherits its spawner's policy and affinity,
+/// and the daemons spawn this one from their SCHED_FIFO loop thread pinned to the loop's CPU.
+/// At nice -20 where allowed (root): still no real-time class, so it can never delay the
+/// loop, but the fair scheduler wakes it promptly when the pidfd fires on a loaded host
+/// (at nice 0 the death reached the loop 6.2-6.5 ms after a SIGKILL in 2 runs of
+/// `controller_killed_plant_brakes_within_timeout...` on this 2-CPU machine under a parallel
+/// build, against the 5 ms the test allows; at nice -20 it passed 2 runs of 2). Best effort:
+/// a failure leaves nice 0, or the inherited setting (the watcher mostly sleeps in poll, so
+/// even then it takes the loop's CPU only for microseconds).
 fn make_this_thread_non_real_time() {
     // SAFETY: plain sched_* calls on the calling thread (tid 0) with valid arguments; the
     // cpu_set_t is zeroed then filled with CPU_SET below its size.
     unsafe {
         let param = libc::sched_param { sched_priority: 0 };
         let _ = libc::sched_setscheduler(0, libc::SCHED_OTHER, &param);
+        // PRIO_PROCESS with 0 is the calling thread on Linux (nice is per thread).
+        let _ = libc::setpriority(libc::PRIO_PROCESS, 0, -20);
         let mut set: libc::cpu_set_t = std::mem::zeroed();
         let n = libc::sysconf(libc::_SC_NPROCESSORS_CONF).max(1) as usize;
         for cpu in 0..n.min(libc::CPU_SETSIZE as usize) {
