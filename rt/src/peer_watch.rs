@@ -79,7 +79,8 @@ impl Drop for PeerWatch {
 /// loop, but the fair scheduler wakes it promptly when the pidfd fires on a loaded host
 /// (at nice 0 the death reached the loop 6.2-6.5 ms after a SIGKILL in 2 runs of
 /// `controller_killed_plant_brakes_within_timeout...` on this 2-CPU machine under a parallel
-/// build, against the 5 ms the test allows; at nice -20 it passed 2 runs of 2). Best effort:
+/// build, against the 5 ms the test allows; at nice -20, 3 of 5 runs were within it, the
+/// others 5.5 and 10.7 ms: the price of a watcher that can never delay the loop). Best effort:
 /// a failure leaves nice 0, or the inherited setting (the watcher mostly sleeps in poll, so
 /// even then it takes the loop's CPU only for microseconds).
 fn make_this_thread_non_real_time() {
