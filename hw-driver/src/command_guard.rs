@@ -2,14 +2,16 @@
 //! and what lets the drive run again. Every real driver inherits it through the driver loop.
 //!
 //! ```text
-//!  WaitingForCommand ──valid + ENABLE──▶ Running ──no fresh command within timeout──▶ Braked(CommandStale)
-//!         ▲                               │  ▲                                            │
-//!         │                      BRAKE flag │  └──── valid + ENABLE + REARM + new sequence ─┘
-//!         │                               ▼
-//!         └───────────────────── Braked(StopRequested)
+//!  WaitingForCommand ──valid + ENABLE──▶ Running ──no fresh command in time, peer death──▶ Braked(CommandStale)
+//!   (BRAKE: stays)                        │  │ ▲    too many invalid commands ─────────────▶ Braked(InvalidCommands)
+//!                                 BRAKE flag │ └── valid + ENABLE + REARM + new sequence ── any Braked(_)
+//!                                         ▼
+//!                                  Braked(StopRequested)
 //! ```
-//! A latched brake (stale or invalid commands) never clears by itself: only a valid command
-//! with a new sequence number carrying `REARM` does.
+//! Every brake latches (stale or invalid commands, and a stop the controller asked for): it
+//! never clears by itself, and a plain ENABLE does not clear it; only a valid command with a
+//! new sequence number carrying `REARM` does. `BRAKE` before the first `ENABLE` leaves the
+//! drive waiting for its first command (nothing was running to stop).
 //!
 //! The timeout counts the drive's own running time: while the driver loop itself was stopped
 //! (releases it had to skip, say a hypervisor pausing the whole VM) it cannot tell whether the
@@ -37,7 +39,7 @@ pub enum DriveState {
     WaitingForCommand,
     /// Applying commands.
     Running,
-    /// Braked; latched for `CommandStale` and `InvalidCommands`.
+    /// Braked; latched for every cause until an explicit re-arm.
     Braked(BrakeCause),
 }
 
@@ -61,6 +63,8 @@ pub struct CommandGuard {
     excused_ns: u64,
     last_sequence: u64,
     consecutive_invalid: u32,
+    /// One bit per command received, newest in bit 0: set if it was invalid.
+    recent_invalid: u64,
     /// Valid commands accepted.
     pub accepted: u64,
     /// Invalid commands rejected.
@@ -69,6 +73,8 @@ pub struct CommandGuard {
     pub frames_lost: u64,
     /// Commands repeated with an old sequence number (ignored).
     pub duplicates: u64,
+    /// Commands not applied because they answer a sample older than the timeout.
+    pub old_sample: u64,
 }
 
 const SOURCE: EventSource = EventSource::Driver;
@@ -86,11 +92,29 @@ impl CommandGuard {
             excused_ns: 0,
             last_sequence: 0,
             consecutive_invalid: 0,
+            recent_invalid: 0,
             accepted: 0,
             rejected: 0,
             frames_lost: 0,
             duplicates: 0,
+            old_sample: 0,
         }
+    }
+
+    /// Invalid commands among the last [`crate::INVALID_COMMAND_WINDOW`] received.
+    fn invalid_in_window(&self) -> u32 {
+        let window = crate::core::INVALID_COMMAND_WINDOW.min(64);
+        let mask = if window >= 64 {
+            u64::MAX
+        } else {
+            (1u64 << window) - 1
+        };
+        (self.recent_invalid & mask).count_ones()
+    }
+
+    /// Records one received command in the window (`invalid`: it failed validation).
+    fn remember(&mut self, invalid: bool) {
+        self.recent_invalid = self.recent_invalid << 1 | u64::from(invalid);
     }
 
     /// The current state.
@@ -105,7 +129,9 @@ impl CommandGuard {
 
     /// Takes one received command at `now_ns`. Returns true if it was accepted as fresh.
     pub fn on_command(&mut self, frame: &CommandFrame, now_ns: u64, events: &mut EventLog) -> bool {
-        if frame.validate().is_err() {
+        let invalid = frame.validate().is_err();
+        self.remember(invalid);
+        if invalid {
             self.rejected += 1;
             self.consecutive_invalid = self.consecutive_invalid.saturating_add(1);
             if self.consecutive_invalid == 1 {
@@ -117,7 +143,8 @@ impl CommandGuard {
                     value: 0.0,
                 });
             }
-            if self.consecutive_invalid >= self.invalid_limit
+            if (self.consecutive_invalid >= self.invalid_limit
+                || self.invalid_in_window() >= self.invalid_limit)
                 && self.state != DriveState::Braked(BrakeCause::InvalidCommands)
             {
                 self.state = DriveState::Braked(BrakeCause::InvalidCommands);
@@ -125,7 +152,7 @@ impl CommandGuard {
                     t_ns: now_ns,
                     source: SOURCE,
                     kind: EventKind::Drive(DriveEvent::InvalidCommand),
-                    reason: "braking: invalid commands in a row reached the limit",
+                    reason: "braking: invalid commands in a row, or among the last 64, reached the limit",
                     value: f64::from(self.consecutive_invalid),
                 });
             }
@@ -153,15 +180,15 @@ impl CommandGuard {
         };
         let wants_motion = frame.has(command_flags::ENABLE) && !frame.has(command_flags::BRAKE);
         self.state = match (self.state, wants_motion) {
-            (_, false) => match self.state {
-                // A latched cause stays latched: a stop request does not clear it.
-                DriveState::Braked(
-                    c @ (BrakeCause::CommandStale | BrakeCause::InvalidCommands),
-                ) => DriveState::Braked(c),
-                _ => DriveState::Braked(BrakeCause::StopRequested),
-            },
+            // Before the first ENABLE the drive is braked anyway: a controller that sends BRAKE
+            // until it has seen a sensor frame has stopped nothing, so this is not a latch.
+            (DriveState::WaitingForCommand, false) => DriveState::WaitingForCommand,
+            // A stop from a running drive latches; a latched cause stays what it was.
+            (DriveState::Running, false) => DriveState::Braked(BrakeCause::StopRequested),
+            (DriveState::Braked(c), false) => DriveState::Braked(c),
             (DriveState::WaitingForCommand | DriveState::Running, true) => DriveState::Running,
-            (DriveState::Braked(BrakeCause::StopRequested), true) => DriveState::Running,
+            // Every brake, the one the controller asked for included, is released only by an
+            // explicit re-arm: a stale or second process's ENABLE must not move a stopped arm.
             (DriveState::Braked(cause), true) => {
                 if frame.has(command_flags::REARM) {
                     events.push(Event {
@@ -186,6 +213,7 @@ impl CommandGuard {
     /// invalid commands. A controller that sends the wrong mode is misconfigured; waiting for
     /// more of them would only delay the brake.
     pub fn refuse(&mut self, now_ns: u64, events: &mut EventLog, reason: &'static str) {
+        self.remember(true);
         self.rejected += 1;
         self.consecutive_invalid = self.consecutive_invalid.saturating_add(1);
         if self.state != DriveState::Braked(BrakeCause::InvalidCommands) {
@@ -198,6 +226,15 @@ impl CommandGuard {
                 value: f64::from(self.consecutive_invalid),
             });
         }
+    }
+
+    /// A valid command that answers a sample older than the command timeout arrived (the
+    /// core judged it): not applied and not fresh (the timeout runs on), but its sequence
+    /// number is taken, so that the next command is not counted as a gap or a repeat.
+    pub fn on_old_sample(&mut self, frame: &CommandFrame) {
+        self.remember(false);
+        self.old_sample += 1;
+        self.last_sequence = self.last_sequence.max(frame.header.sequence);
     }
 
     /// Commands now come from a new controller process, which numbers its frames from 1:
@@ -376,7 +413,7 @@ mod tests {
     }
 
     #[test]
-    fn a_brake_request_stops_without_a_safety_event_and_enable_resumes() {
+    fn a_brake_request_stops_without_a_safety_event_and_stays_braked() {
         let (mut g, mut ev) = (CommandGuard::new(3 * MS, 3), log());
         g.on_command(&cmd(1, command_flags::ENABLE), 0, &mut ev);
         g.on_command(&cmd(2, command_flags::BRAKE), MS, &mut ev);
@@ -384,5 +421,69 @@ mod tests {
         assert_eq!(g.state(), DriveState::Braked(BrakeCause::StopRequested));
         assert_eq!(g.decide(10 * MS, &mut ev), Decision::Brake);
         assert!(ev.events().is_empty(), "{:?}", ev.events());
+    }
+
+    #[test]
+    fn f06_a_requested_stop_latches_until_an_explicit_rearm() {
+        let (mut g, mut ev) = (CommandGuard::new(3 * MS, 3), log());
+        g.on_command(&cmd(1, command_flags::ENABLE), 0, &mut ev);
+        g.on_command(&cmd(2, command_flags::BRAKE), MS, &mut ev);
+        assert_eq!(g.decide(MS, &mut ev), Decision::Brake);
+        // Any ENABLE without REARM leaves the brake on.
+        g.on_command(&cmd(3, command_flags::ENABLE), 2 * MS, &mut ev);
+        assert_eq!(
+            g.decide(2 * MS, &mut ev),
+            Decision::Brake,
+            "a plain ENABLE released a brake the controller asked for (state {:?})",
+            g.state()
+        );
+        assert_eq!(g.state(), DriveState::Braked(BrakeCause::StopRequested));
+        // An explicit re-arm does.
+        g.on_command(
+            &cmd(4, command_flags::ENABLE | command_flags::REARM),
+            3 * MS,
+            &mut ev,
+        );
+        assert!(matches!(g.decide(3 * MS, &mut ev), Decision::Apply(_)));
+        assert_eq!(ev.events().last().map(|e| e.kind.as_str()), Some("rearmed"));
+    }
+
+    #[test]
+    fn f06_a_brake_before_the_first_enable_is_still_waiting_not_a_latched_stop() {
+        // The controller sends BRAKE until its first sensor frame: the plant keeps waiting for
+        // the first command, and the first ENABLE starts it without REARM.
+        let (mut g, mut ev) = (CommandGuard::new(3 * MS, 3), log());
+        g.on_command(&cmd(1, command_flags::BRAKE), 0, &mut ev);
+        assert_eq!(g.state(), DriveState::WaitingForCommand);
+        g.on_command(&cmd(2, command_flags::ENABLE), MS, &mut ev);
+        assert!(matches!(g.decide(MS, &mut ev), Decision::Apply(_)));
+    }
+
+    #[test]
+    fn f08_invalid_commands_interleaved_with_valid_ones_trip_the_limit() {
+        let mut bad = cmd(0, command_flags::ENABLE);
+        bad.tau[0] = f64::NAN;
+        // Every other command is garbage: a valid one (or a duplicate) between them resets
+        // the in-a-row count, so only a window sees it.
+        for repeat_instead in [false, true] {
+            let (mut g, mut ev) = (CommandGuard::new(3 * MS, 3), log());
+            let mut seq = 1;
+            for k in 0..20u64 {
+                if k % 2 == 0 {
+                    g.on_command(&cmd(seq, command_flags::ENABLE), k * MS / 10, &mut ev);
+                    if !repeat_instead || k == 0 {
+                        seq += 1;
+                    }
+                } else {
+                    bad.header.sequence = 1000 + k;
+                    g.on_command(&bad, k * MS / 10, &mut ev);
+                }
+            }
+            assert_eq!(
+                g.state(),
+                DriveState::Braked(BrakeCause::InvalidCommands),
+                "10 invalid commands among 20 did not brake (duplicates between them: {repeat_instead})"
+            );
+        }
     }
 }

@@ -14,8 +14,8 @@ use crate::error::PlantBuildError;
 use crate::plant::EmulatedPlant;
 use arm_model::{ArmParams, ArmState, Vec2};
 use hw_driver::{
-    sensors, Actuation, Capabilities, Hardware, HwError, ModeSet, ReadOutcome, Sample,
-    SensorReading,
+    sensors, Actuation, ActuatorLimits, Capabilities, Hardware, HwError, ModeSet, ReadOutcome,
+    Sample, SensorReading,
 };
 use ipc_types::CommandMode;
 use scenarios::{GuidedCircleConfig, PlantModel};
@@ -55,6 +55,14 @@ pub struct DualWormEmulator {
     last_sample_ns: Option<u64>,
     pointer: [f64; 2],
     handle: HandleState,
+    /// The largest worm motor torque the drive delivers (N m): K_t at the current limit.
+    motor_torque_limit_nm: f64,
+    /// The motors are cut (`safe_stop`, or not yet powered): the worms alone hold the arm.
+    unpowered: bool,
+    /// Drive travel per joint since the motors were last cut (rad).
+    travel_unpowered: [f64; 2],
+    /// Largest of those since the start (rad): the self-lock's truth.
+    moved_unpowered: f64,
     /// Periods integrated so far.
     pub periods: u64,
 }
@@ -78,6 +86,11 @@ impl DualWormEmulator {
             last_sample_ns: None,
             pointer: [0.0; 2],
             handle,
+            motor_torque_limit_nm: spec.plant.motor.torque_constant
+                * spec.plant.motor.current_limit_a,
+            unpowered: true,
+            travel_unpowered: [0.0; 2],
+            moved_unpowered: 0.0,
             periods: 0,
         }
     }
@@ -119,6 +132,15 @@ impl DualWormEmulator {
         self.arm.step(dt);
         self.periods += 1;
         self.truth.record(&self.arm, self.handle);
+        if self.unpowered {
+            // Drive motion (the wheel following a worm that gave way, not elastic deflection
+            // or backlash travel) with the motors cut: the self-lock did not hold.
+            let m = self.truth.last_motion();
+            for (travel, motion) in self.travel_unpowered.iter_mut().zip(m) {
+                *travel += motion.abs();
+                self.moved_unpowered = self.moved_unpowered.max(*travel);
+            }
+        }
     }
 
     /// Samples every sensor now (no time passes).
@@ -128,6 +150,8 @@ impl DualWormEmulator {
 
     /// Applies motor torques `[alpha1, beta1, alpha2, beta2]` (N m) and shows `pointer`.
     pub fn apply(&mut self, motor: [f64; 4], pointer: [f64; 2]) {
+        self.unpowered = false;
+        self.travel_unpowered = [0.0; 2];
         for n in 0..2 {
             for w in 0..2 {
                 self.arm.joint_mut(n).set_motor_torque(w, motor[2 * n + w]);
@@ -139,6 +163,13 @@ impl DualWormEmulator {
     /// Cuts every motor: the worms self-lock and hold the arm.
     pub fn unpower(&mut self) {
         self.arm.unpower();
+        self.unpowered = true;
+    }
+
+    /// Plant truth: the largest drive travel of a joint (rad) while the motors were cut,
+    /// from the integrated state: 0 while the worms self-lock as they must.
+    pub fn moved_while_unpowered_rad(&self) -> f64 {
+        self.moved_unpowered
     }
 
     /// The tip now (true, m).
@@ -164,6 +195,11 @@ impl Hardware for DualWormEmulator {
             sensors: RIG_SENSORS,
             // One period of physics and of the virtual operator is integrated inside `read`.
             max_read_block_ns: self.period_ns / 2,
+            limits: ActuatorLimits {
+                // Joint torques are not an output of this rig.
+                joint_torque_nm: [0.0; 2],
+                motor: [self.motor_torque_limit_nm; 4],
+            },
         }
     }
 
@@ -240,6 +276,11 @@ impl EmulatedPlant for DualWormEmulator {
             DriveKind::DualWorm => PlantModel::DualWormArm,
             DriveKind::SingleWorm => PlantModel::SingleWormArm,
         }
+    }
+
+    /// The worms are the rig's brake: drive motion with the motors cut.
+    fn moved_while_braked_rad(&self) -> f64 {
+        self.moved_while_unpowered_rad()
     }
 
     fn periods_integrated(&self) -> u64 {

@@ -5,9 +5,11 @@
 //! joints: [`JointTorques`] (the rigid arm) or [`MotorCurrents`] (the Micro-Box rig,
 //! `drives.rs`).
 
+mod brake;
 mod config;
 mod drives;
 
+pub use brake::HoldingBrake;
 pub use config::{
     validate_encoder, DriveKind, FrictionConfig, MotorConfig, NoiseConfig, RigidPlantConfig,
 };
@@ -22,8 +24,8 @@ use crate::plant::EmulatedPlant;
 use crate::rigid_arm::RigidArm;
 use arm_model::{ArmState, Vec2};
 use hw_driver::{
-    sensors, Actuation, Capabilities, Hardware, HwError, ModeSet, ReadOutcome, Sample,
-    SensorReading,
+    sensors, Actuation, ActuatorLimits, Capabilities, Hardware, HwError, ModeSet, ReadOutcome,
+    Sample, SensorReading,
 };
 use ipc_types::CommandMode;
 use scenarios::{PlantModel, Scenario, ScenarioError};
@@ -54,6 +56,7 @@ pub struct RigidPlant<D> {
     encoder: Encoder,
     velocity_sensor: bool,
     noise: Option<(NoiseConfig, NoiseSource)>,
+    limits: ActuatorLimits,
     period_ns: u64,
     last_sample_ns: Option<u64>,
     periods: u64,
@@ -79,7 +82,8 @@ impl<D: Drive> RigidPlant<D> {
             motors,
         );
         let plant = RigidArm::new(&s.arm, s.plant.initial_q, s.plant.initial_dq, p.substeps)
-            .with_loads(loads);
+            .with_loads(loads)
+            .with_brake(HoldingBrake::new(p.brake_holding_torque()));
         Self {
             plant,
             encoder: Encoder::new(p.encoder_counts_per_rev),
@@ -88,6 +92,16 @@ impl<D: Drive> RigidPlant<D> {
                 .noise
                 .as_ref()
                 .map(|n| (n.clone(), NoiseSource::new(n.seed))),
+            limits: ActuatorLimits {
+                joint_torque_nm: p.drive_torque_limit_nm,
+                // The Micro-Box drive takes current references up to its D/A's full scale
+                // (the D/A clips there anyway, so the clamp changes nothing the drive would
+                // have applied); the armature current itself is limited to `current_limit_a`
+                // by the drive, in the motor model, against the back-EMF of a voltage drive.
+                motor: p.motors.as_ref().map_or([0.0; 4], |m| {
+                    [m.dac_full_scale_a, m.dac_full_scale_a, 0.0, 0.0]
+                }),
+            },
             period_ns: s.timing.period_ns(),
             last_sample_ns: None,
             periods: 0,
@@ -179,6 +193,7 @@ impl<D: Drive> Hardware for RigidPlant<D> {
             // One period of physics is integrated inside `read`; it must end well within the
             // period so that the tick can still publish, take commands and apply them.
             max_read_block_ns: self.period_ns / 2,
+            limits: self.limits,
         }
     }
 
