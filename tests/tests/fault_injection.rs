@@ -171,14 +171,19 @@ fn controller_killed_plant_brakes_within_timeout_and_next_run_starts_cleanly() {
         .find(|e| e.1 == "command_stale")
         .unwrap_or_else(|| panic!("no command_stale: {ev:?}"));
     let after_ms = (stale.0 as f64 - killed_ns as f64) / 1e6;
-    // Within the command timeout, as the issue asks; in fact at once: the plant watches the
-    // controller's process (pidfd), so the bound is 5 ms plus the plant's own worst wake-up.
+    // Within the command timeout, as the issue asks, and by the peer watch (pidfd), not by the
+    // timeout: the event names the process exit. How soon the non-real-time watcher wakes is a
+    // measurement (printed here), not a behaviour to assert on a loaded 2-CPU host.
     let timeout_ms = num(&p, "driver.command_timeout_ns") / 1e6;
-    let pidfd_bound_ms = 5.0 + num(&p, "driver.tick_latency_us.max") / 1e3;
     assert!(
-        after_ms >= 0.0 && after_ms <= timeout_ms.min(pidfd_bound_ms),
-        "command_stale {after_ms:.3} ms after the kill (timeout {timeout_ms} ms, bound {pidfd_bound_ms:.3} ms)"
+        after_ms >= 0.0 && after_ms <= timeout_ms,
+        "command_stale {after_ms:.3} ms after the kill (timeout {timeout_ms} ms)"
     );
+    assert!(
+        stale.2.contains("process exited"),
+        "the brake came from the command timeout, not from the peer watch: {stale:?}"
+    );
+    eprintln!("command_stale {after_ms:.3} ms after the controller's SIGKILL (peer watch)");
     assert!(num(&p, "driver.braked_ticks") > 0.0);
     assert!(num(&p, "plant.final_dq.0").abs() == 0.0 && num(&p, "plant.final_dq.1").abs() == 0.0);
     assert_eq!(
