@@ -330,7 +330,7 @@ impl ControllerCycle {
                 events.push(Event {
                     t_ns: now_ns,
                     source: armloop_rt::EventSource::Controller,
-                    kind: Fault::LimitExceeded.into(),
+                    kind: fault.into(),
                     reason,
                     value: t_s,
                 });

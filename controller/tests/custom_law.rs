@@ -210,6 +210,12 @@ fn a_law_error_makes_the_controlled_stop_hold_then_brake() {
         }
     }
     assert_eq!(c.fault(), Some("reference_unreachable"));
+    let kinds: Vec<&str> = ev.events().iter().map(|e| e.kind.as_str()).collect();
+    assert_eq!(
+        kinds.first(),
+        Some(&"reference_unreachable"),
+        "the event names the fault the cycle latched: {kinds:?}"
+    );
     let held = flags
         .iter()
         .take_while(|f| **f == command_flags::ENABLE)
