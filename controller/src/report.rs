@@ -20,6 +20,10 @@ pub struct IpcSummary {
     pub invalid_frames: u64,
     /// Cycles that ran on a frame already used (no new one had arrived).
     pub held_cycles: u64,
+    /// Frames with a new sequence number whose sample was too old to use (a stuck sensor
+    /// path: `MAX_SAMPLE_AGE_PERIODS`), or not after the last one used.
+    #[serde(default)]
+    pub old_samples: u64,
     /// Telemetry rows written to telemetry.csv.
     pub telemetry_rows: u64,
     /// Telemetry frames that found the ring full (lost).

@@ -181,6 +181,7 @@ pub fn run_lockstep(
             command_frames_lost,
             invalid_frames: wd.invalid_frames,
             held_cycles: wd.held_cycles,
+            old_samples: wd.old_samples,
             telemetry_rows: rows,
             telemetry_dropped: 0,
         },

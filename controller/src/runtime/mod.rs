@@ -189,6 +189,7 @@ fn report(
             command_frames_lost: end.command_frames_lost,
             invalid_frames: wd.invalid_frames,
             held_cycles: wd.held_cycles,
+            old_samples: wd.old_samples,
             telemetry_rows: written.rows,
             telemetry_dropped,
         },
