@@ -67,9 +67,13 @@ pub struct DeadlineConfig {
     /// longer has lost its contract whether or not a command got through.
     #[serde(default = "default_max_late")]
     pub max_late_s: f64,
-    /// More missed time than this within the window latches (s). Default 0.1 s in 1 s, i.e.
-    /// 10 %: a late release delays one command by one period, which a well-damped loop rides
-    /// out; a loop that misses more than one release in ten is not keeping its contract.
+    /// More missed time than this within the window latches (s). Default 0.25 s in 1 s: a
+    /// late release delays one command by one period, so at this bound the mean extra loop
+    /// delay is a quarter period, a phase loss of ω_c·T/4 at the crossover ω_c (under 1° for
+    /// any ω_c below 70 rad/s at 1 kHz), which a loop with any margin rides out. What threatens
+    /// the arm is lateness without a break, which `max_late_s` bounds by the stopping
+    /// distance; the window catches a loop that has lost its real-time footing (a quarter of
+    /// its releases late). ASSUMPTION: no paper gives a deadline policy.
     #[serde(default = "default_late_in_window")]
     pub max_late_in_window_s: f64,
     /// The sliding window (s). Default 1 s; at most [`MAX_DEADLINE_WINDOW_RELEASES`] periods.
@@ -153,7 +157,7 @@ fn default_max_late() -> f64 {
     DEFAULT_MAX_LATE_S
 }
 fn default_late_in_window() -> f64 {
-    0.1
+    0.25
 }
 fn default_window() -> f64 {
     1.0

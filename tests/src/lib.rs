@@ -169,7 +169,7 @@ pub fn tolerant_of_host_stalls(text: &str, keep_command_timeout: bool) -> String
         ("tracking_error_max_m = 0.02", "tracking_error_max_m = 1.0"),
         ("max_late_s = 0.05 ", "max_late_s = 1.0 "),
         (
-            "max_late_in_window_s = 0.1 ",
+            "max_late_in_window_s = 0.25 ",
             "max_late_in_window_s = 0.999 ",
         ),
     ];
