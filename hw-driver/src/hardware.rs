@@ -267,74 +267,54 @@ pub trait Hardware {
     }
 }
 
-/// A boxed backend is a backend (a plant chosen at run time, `Box<dyn …>`, runs through the
-/// driver core like a concrete one; every call forwards, nothing allocates).
-impl<H: Hardware + ?Sized> Hardware for Box<H> {
-    fn capabilities(&self) -> Capabilities {
-        (**self).capabilities()
-    }
+/// Forwards every call of [`Hardware`] to the backend a smart pointer or reference holds
+/// (one list of forwards, so a clause added to the trait cannot be forgotten in one of them).
+macro_rules! forward_hardware {
+    ($(#[$doc:meta])* $ty:ty) => {
+        $(#[$doc])*
+        impl<H: Hardware + ?Sized> Hardware for $ty {
+            fn capabilities(&self) -> Capabilities {
+                (**self).capabilities()
+            }
 
-    fn configure(&mut self) -> Result<(), HwError> {
-        (**self).configure()
-    }
+            fn configure(&mut self) -> Result<(), HwError> {
+                (**self).configure()
+            }
 
-    fn activate(&mut self) -> Result<(), HwError> {
-        (**self).activate()
-    }
+            fn activate(&mut self) -> Result<(), HwError> {
+                (**self).activate()
+            }
 
-    fn deactivate(&mut self) {
-        (**self).deactivate();
-    }
+            fn deactivate(&mut self) {
+                (**self).deactivate();
+            }
 
-    fn read(&mut self, now_ns: u64) -> Result<ReadOutcome, HwError> {
-        (**self).read(now_ns)
-    }
+            fn read(&mut self, now_ns: u64) -> Result<ReadOutcome, HwError> {
+                (**self).read(now_ns)
+            }
 
-    fn write(&mut self, actuation: &Actuation, now_ns: u64) -> Result<(), HwError> {
-        (**self).write(actuation, now_ns)
-    }
+            fn write(&mut self, actuation: &Actuation, now_ns: u64) -> Result<(), HwError> {
+                (**self).write(actuation, now_ns)
+            }
 
-    fn safe_stop(&mut self) {
-        (**self).safe_stop();
-    }
+            fn safe_stop(&mut self) {
+                (**self).safe_stop();
+            }
 
-    fn backend_kind(&self) -> BackendKind {
-        (**self).backend_kind()
-    }
+            fn backend_kind(&self) -> BackendKind {
+                (**self).backend_kind()
+            }
+        }
+    };
 }
 
-/// A borrowed backend is a backend (the plant binary keeps ownership of its plant, to read
-/// its truth after the loop; every call forwards, nothing allocates).
-impl<H: Hardware + ?Sized> Hardware for &mut H {
-    fn capabilities(&self) -> Capabilities {
-        (**self).capabilities()
-    }
-
-    fn configure(&mut self) -> Result<(), HwError> {
-        (**self).configure()
-    }
-
-    fn activate(&mut self) -> Result<(), HwError> {
-        (**self).activate()
-    }
-
-    fn deactivate(&mut self) {
-        (**self).deactivate();
-    }
-
-    fn read(&mut self, now_ns: u64) -> Result<ReadOutcome, HwError> {
-        (**self).read(now_ns)
-    }
-
-    fn write(&mut self, actuation: &Actuation, now_ns: u64) -> Result<(), HwError> {
-        (**self).write(actuation, now_ns)
-    }
-
-    fn safe_stop(&mut self) {
-        (**self).safe_stop();
-    }
-
-    fn backend_kind(&self) -> BackendKind {
-        (**self).backend_kind()
-    }
-}
+forward_hardware!(
+    /// A boxed backend is a backend (a plant chosen at run time, `Box<dyn …>`, runs through
+    /// the driver core like a concrete one; every call forwards, nothing allocates).
+    Box<H>
+);
+forward_hardware!(
+    /// A borrowed backend is a backend (the plant binary keeps ownership of its plant, to read
+    /// its truth after the loop; every call forwards, nothing allocates).
+    &mut H
+);

@@ -276,6 +276,19 @@ pub fn events(report: &serde_json::Value, path: &str) -> Vec<(u64, String, Strin
         .unwrap_or_default()
 }
 
+/// The real plant daemon serving `scenario`, its report in `out`, with `extra` arguments
+/// (e.g. a hidden injection flag); its stderr is discarded.
+pub fn plant_daemon(scenario: &str, out: &str, extra: &[&str]) -> Daemon {
+    Daemon(
+        Command::new(bin("plant-emulator"))
+            .args(["run", "--scenario", scenario, "--out", out])
+            .args(extra)
+            .stderr(std::process::Stdio::null())
+            .spawn()
+            .expect("cannot start plant-emulator"),
+    )
+}
+
 /// A daemon started by a test: SIGTERMed (then SIGKILLed) and reaped when dropped, so that a
 /// failing test leaves no process behind to disturb the next one.
 pub struct Daemon(pub std::process::Child);

@@ -3,7 +3,7 @@
 //! move the arm and sees the plant's latched brake (exit 3); one that re-arms runs.
 
 use armloop_tests::*;
-use std::process::{Command, Stdio};
+use std::process::Command;
 
 #[test]
 fn f06_a_stop_the_controller_asked_for_holds_until_the_next_controller_rearms() {
@@ -17,19 +17,7 @@ fn f06_a_stop_the_controller_asked_for_holds_until_the_next_controller_rearms() 
     let sc = scenario.to_str().unwrap();
     let plant_dir = dir.join("plant");
     std::fs::create_dir_all(&plant_dir).unwrap();
-    let mut plant = Daemon(
-        Command::new(bin("plant-emulator"))
-            .args([
-                "run",
-                "--scenario",
-                sc,
-                "--out",
-                plant_dir.to_str().unwrap(),
-            ])
-            .stderr(Stdio::null())
-            .spawn()
-            .unwrap(),
-    );
+    let mut plant = plant_daemon(sc, plant_dir.to_str().unwrap(), &[]);
     let run = |extra: &[&str], out: &std::path::Path| {
         std::fs::create_dir_all(out).unwrap();
         Command::new(bin("controller"))

@@ -8,7 +8,7 @@
 //! (the driver core's `Drop` safe-stops on unwinding).
 
 use armloop_tests::*;
-use std::process::{Command, Stdio};
+use std::process::Command;
 
 /// The exit code of a daemon that caught a panic and stopped safely.
 const PANICKED: i32 = 4;
@@ -39,13 +39,7 @@ fn f07_a_controller_panic_brakes_the_plant_within_its_timeout_and_exits_naming_t
     for site in ["loop", "thread"] {
         let (scenario, run_dir) = setup(&format!("f07_ctl_{site}"), "f07-ctl");
         let (sc, rd) = (scenario.to_str().unwrap(), run_dir.to_str().unwrap());
-        let mut plant = Daemon(
-            Command::new(bin("plant-emulator"))
-                .args(["run", "--scenario", sc, "--out", rd])
-                .stderr(Stdio::null())
-                .spawn()
-                .unwrap(),
-        );
+        let mut plant = plant_daemon(sc, rd, &[]);
         let ctl = Command::new(bin("controller"))
             .args(["--scenario", sc, "--out", rd])
             .args(["--inject-panic-after", "1500", "--inject-panic-in", site])

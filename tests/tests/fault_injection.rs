@@ -360,14 +360,7 @@ fn run_pair(
     std::fs::create_dir_all(&run_dir).unwrap();
     let sc = scenario.to_str().unwrap();
     let rd = run_dir.to_str().unwrap();
-    let mut plant = Daemon(
-        Command::new(bin("plant-emulator"))
-            .args(["run", "--scenario", sc, "--out", rd])
-            .args(plant_extra)
-            .stderr(Stdio::null())
-            .spawn()
-            .unwrap(),
-    );
+    let mut plant = plant_daemon(sc, rd, plant_extra);
     let ctl = Command::new(bin("controller"))
         .args(["--scenario", sc, "--out", rd])
         .args(ctl_extra)
@@ -532,19 +525,7 @@ fn a_latched_plant_stays_braked_until_a_controller_rearms_it() {
     let sc = scenario.to_str().unwrap();
     let plant_dir = dir.join("plant");
     std::fs::create_dir_all(&plant_dir).unwrap();
-    let mut plant = Daemon(
-        Command::new(bin("plant-emulator"))
-            .args([
-                "run",
-                "--scenario",
-                sc,
-                "--out",
-                plant_dir.to_str().unwrap(),
-            ])
-            .stderr(Stdio::null())
-            .spawn()
-            .unwrap(),
-    );
+    let mut plant = plant_daemon(sc, plant_dir.to_str().unwrap(), &[]);
     // Controller 1 is killed during the trajectory's 1 s hold (so that the arm stays at the
     // start point the next controller begins from): the plant latches its brake.
     let mut first = Daemon(
