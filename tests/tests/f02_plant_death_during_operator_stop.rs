@@ -55,7 +55,7 @@ fn f02_plant_killed_during_an_operator_stop_hold_brakes_at_once() {
             panic!("the plant died during the hold and no sensor_stale was latched: {ev:?}\n{text}")
         });
     let after_ms = (stale.0 as f64 - killed_ns as f64) / 1e6;
-    // As in fault_injection.rs: 5 ms, plus the run's own worst wake-up stall if it had one.
+    // As in fault_kills.rs: 5 ms, plus the run's own worst wake-up stall if it had one.
     let stall_ms = num(&c, "timing.wakeup_latency_us.max") / 1e3;
     let bound_ms = 5.0 + if stall_ms >= 5.0 { stall_ms } else { 0.0 };
     eprintln!("sensor_stale {after_ms:.3} ms after the kill (bound {bound_ms:.3} ms)");

@@ -225,8 +225,9 @@ fn start_run(name: &str, arm: &str, seconds: &str) -> (std::process::Child, std:
     (child, run_dir)
 }
 
-/// Moved from fault_injection.rs. With the real controller running, `nobody` is refused too;
-/// the test above is the one that shows the file modes, not the taken publisher slot, do it.
+/// Moved from the former fault_injection.rs. With the real controller running, `nobody` is
+/// refused too; the test above is the one that shows the file modes, not the taken publisher
+/// slot, do it.
 #[test]
 #[cfg_attr(
     not(armloop_root),
