@@ -4,7 +4,7 @@
 //! that a hold before the brake runs on validated frames and brakes the moment they stop
 //! being trustworthy. Its own faults latch: the cycle brakes until the process is restarted.
 
-use armloop_rt::{Event, EventLog, EventSource, Fault};
+use armloop_rt::{Event, EventLog, EventSource, Fault, RecentFlags, RECENT_FLAGS_WINDOW};
 use ipc_types::{sensor_status, SensorFrame};
 
 /// The oldest a sample may be, in loop periods, when the cycle reads it, and still be fresh
@@ -19,7 +19,7 @@ use ipc_types::{sensor_status, SensorFrame};
 pub const MAX_SAMPLE_AGE_PERIODS: u64 = 4;
 
 /// The sliding window of invalid frames: the last this many frames judged.
-pub const INVALID_WINDOW_FRAMES: u32 = 64;
+pub const INVALID_WINDOW_FRAMES: u32 = RECENT_FLAGS_WINDOW;
 
 /// Invalid frames in the window that latch `invalid_frame`, unless the in-a-row limit is
 /// larger (then that, up to the whole window). ASSUMPTION, no paper gives it: 8 in 64 is an
@@ -54,8 +54,8 @@ pub struct SensorWatchdog {
     rearm_grace: u32,
     cycles_without_new: u32,
     invalid_in_a_row: u32,
-    /// One bit per frame judged, newest in bit 0: set if it was invalid.
-    invalid_history: u64,
+    /// Which of the last frames judged were invalid.
+    invalid_history: RecentFlags,
     fault: Option<Fault>,
     /// Frames missing from the sequence (see [`SensorWatchdog::observe_sequence`]).
     pub frames_lost: u64,
@@ -89,7 +89,7 @@ impl SensorWatchdog {
             rearm_grace: 0,
             cycles_without_new: 0,
             invalid_in_a_row: 0,
-            invalid_history: 0,
+            invalid_history: RecentFlags::default(),
             fault: None,
             frames_lost: 0,
             invalid_frames: 0,
@@ -166,18 +166,6 @@ impl SensorWatchdog {
         self.rearm_grace = frames;
     }
 
-    /// Notes whether the frame just judged was invalid; returns the invalid frames among the
-    /// last [`INVALID_WINDOW_FRAMES`] judged.
-    fn invalid_in_window(&mut self, invalid: bool) -> u32 {
-        self.invalid_history = (self.invalid_history << 1) | u64::from(invalid);
-        let window = if INVALID_WINDOW_FRAMES >= 64 {
-            u64::MAX
-        } else {
-            (1u64 << INVALID_WINDOW_FRAMES) - 1
-        };
-        (self.invalid_history & window).count_ones()
-    }
-
     /// Judges this cycle's newest received frame (`None`: nothing new arrived) at `now_ns`
     /// (the clock the frames' sample times are on).
     pub fn check(
@@ -210,7 +198,8 @@ impl SensorWatchdog {
                 self.invalid_frames += 1;
                 self.invalid_in_a_row += 1;
             }
-            let in_window = self.invalid_in_window(!valid);
+            self.invalid_history.push(!valid);
+            let in_window = self.invalid_history.count();
             if in_window >= self.invalid_window_limit || self.invalid_in_a_row >= self.invalid_limit
             {
                 self.latch(

@@ -18,7 +18,7 @@
 //! controller was silent, so that time is excused ([`CommandGuard::excuse_own_stall`]).
 
 use crate::hardware::Actuation;
-use armloop_rt::{DriveEvent, Event, EventKind, EventLog, EventSource};
+use armloop_rt::{DriveEvent, Event, EventKind, EventLog, EventSource, RecentFlags};
 use ipc_types::{command_flags, CommandFrame, CommandMode};
 
 /// Why the drive brakes.
@@ -63,8 +63,8 @@ pub struct CommandGuard {
     excused_ns: u64,
     last_sequence: u64,
     consecutive_invalid: u32,
-    /// One bit per command received, newest in bit 0: set if it was invalid.
-    recent_invalid: u64,
+    /// Which of the last [`crate::INVALID_COMMAND_WINDOW`] commands received were invalid.
+    recent_invalid: RecentFlags,
     /// Valid commands accepted.
     pub accepted: u64,
     /// Invalid commands rejected.
@@ -92,29 +92,13 @@ impl CommandGuard {
             excused_ns: 0,
             last_sequence: 0,
             consecutive_invalid: 0,
-            recent_invalid: 0,
+            recent_invalid: RecentFlags::default(),
             accepted: 0,
             rejected: 0,
             frames_lost: 0,
             duplicates: 0,
             old_sample: 0,
         }
-    }
-
-    /// Invalid commands among the last [`crate::INVALID_COMMAND_WINDOW`] received.
-    fn invalid_in_window(&self) -> u32 {
-        let window = crate::core::INVALID_COMMAND_WINDOW.min(64);
-        let mask = if window >= 64 {
-            u64::MAX
-        } else {
-            (1u64 << window) - 1
-        };
-        (self.recent_invalid & mask).count_ones()
-    }
-
-    /// Records one received command in the window (`invalid`: it failed validation).
-    fn remember(&mut self, invalid: bool) {
-        self.recent_invalid = self.recent_invalid << 1 | u64::from(invalid);
     }
 
     /// The current state.
@@ -130,7 +114,7 @@ impl CommandGuard {
     /// Takes one received command at `now_ns`. Returns true if it was accepted as fresh.
     pub fn on_command(&mut self, frame: &CommandFrame, now_ns: u64, events: &mut EventLog) -> bool {
         let invalid = frame.validate().is_err();
-        self.remember(invalid);
+        self.recent_invalid.push(invalid);
         if invalid {
             self.rejected += 1;
             self.consecutive_invalid = self.consecutive_invalid.saturating_add(1);
@@ -144,7 +128,7 @@ impl CommandGuard {
                 });
             }
             if (self.consecutive_invalid >= self.invalid_limit
-                || self.invalid_in_window() >= self.invalid_limit)
+                || self.recent_invalid.count() >= self.invalid_limit)
                 && self.state != DriveState::Braked(BrakeCause::InvalidCommands)
             {
                 self.state = DriveState::Braked(BrakeCause::InvalidCommands);
@@ -213,7 +197,7 @@ impl CommandGuard {
     /// invalid commands. A controller that sends the wrong mode is misconfigured; waiting for
     /// more of them would only delay the brake.
     pub fn refuse(&mut self, now_ns: u64, events: &mut EventLog, reason: &'static str) {
-        self.remember(true);
+        self.recent_invalid.push(true);
         self.rejected += 1;
         self.consecutive_invalid = self.consecutive_invalid.saturating_add(1);
         if self.state != DriveState::Braked(BrakeCause::InvalidCommands) {
@@ -232,7 +216,7 @@ impl CommandGuard {
     /// core judged it): not applied and not fresh (the timeout runs on), but its sequence
     /// number is taken, so that the next command is not counted as a gap or a repeat.
     pub fn on_old_sample(&mut self, frame: &CommandFrame) {
-        self.remember(false);
+        self.recent_invalid.push(false);
         self.old_sample += 1;
         self.last_sequence = self.last_sequence.max(frame.header.sequence);
     }

@@ -37,7 +37,7 @@ pub const INVALID_COMMAND_LIMIT: u32 = 3;
 /// two corrupt ones resets the in-a-row count, but a link that corrupts 3 in 64 (about 5 %,
 /// 64 ms at 1 kHz) is broken, not noisy; shared memory between two processes of the same build
 /// corrupts none.
-pub const INVALID_COMMAND_WINDOW: u32 = 64;
+pub const INVALID_COMMAND_WINDOW: u32 = armloop_rt::RECENT_FLAGS_WINDOW;
 
 /// The plant's first tick on the simulated clock of offline runs (ns). Any non-zero origin
 /// would do: 0 means "none yet" on the wire (echo sample time, round trip), so the first

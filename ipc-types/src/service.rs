@@ -217,35 +217,37 @@ fn verify_publish_subscribe<F: Frame>(
             F::BUFFER,
         ),
     ];
-    for (setting, found, expected) in checks {
-        if found != expected {
-            return Err(mismatch(service, setting, found, expected));
-        }
-    }
+    require_equal(service, &checks)?;
     if !c.has_safe_overflow() {
         return Err(mismatch(service, "safe_overflow", false, true));
     }
     let payload = c.message_type_details().payload;
     let expected = TypeDetail::new::<F>(TypeVariant::FixedSize);
     if payload != expected {
+        let describe = |t: &TypeDetail| {
+            format!(
+                "{} ({} bytes, align {})",
+                t.type_name(),
+                t.size(),
+                t.alignment()
+            )
+        };
         return Err(mismatch(
             service,
             "payload type",
-            format!(
-                "{} ({} bytes, align {})",
-                payload.type_name(),
-                payload.size(),
-                payload.alignment()
-            ),
-            format!(
-                "{} ({} bytes, align {})",
-                expected.type_name(),
-                expected.size(),
-                expected.alignment()
-            ),
+            describe(&payload),
+            describe(&expected),
         ));
     }
     Ok(())
+}
+
+/// Refuses the first `(setting, found, expected)` whose found value is not the expected one.
+fn require_equal(service: &str, checks: &[(&'static str, usize, usize)]) -> Result<(), IpcError> {
+    match checks.iter().find(|(_, found, expected)| found != expected) {
+        Some(&(setting, found, expected)) => Err(mismatch(service, setting, found, expected)),
+        None => Ok(()),
+    }
 }
 
 /// The event (wake-up) services of an arm, used in the sensor-triggered mode:
@@ -303,22 +305,13 @@ pub fn open_event(
         })?;
     // Open-time limits are minimums here too: check what was found.
     let c = factory.static_config();
-    if c.max_notifiers() != EventKind::MAX_NOTIFIERS {
-        return Err(mismatch(
-            &service,
-            "max_notifiers",
-            c.max_notifiers(),
-            EventKind::MAX_NOTIFIERS,
-        ));
-    }
-    if c.max_listeners() != EventKind::MAX_LISTENERS {
-        return Err(mismatch(
-            &service,
-            "max_listeners",
-            c.max_listeners(),
-            EventKind::MAX_LISTENERS,
-        ));
-    }
+    require_equal(
+        &service,
+        &[
+            ("max_notifiers", c.max_notifiers(), EventKind::MAX_NOTIFIERS),
+            ("max_listeners", c.max_listeners(), EventKind::MAX_LISTENERS),
+        ],
+    )?;
     Ok(factory)
 }
 

@@ -95,7 +95,7 @@ fn run(
         arm_name: scenario.arm_name.clone(),
         role: "plant-emulator".to_string(),
         period_ns,
-        command_timeout_ns: scenario.plant.command_timeout_ns(period_ns),
+        command_timeout_ns: scenario.plant.command_timeout_ns(),
         invalid_command_limit: INVALID_COMMAND_LIMIT,
         rt: scenario.rt.plant.clone(),
         max_ticks,

@@ -312,10 +312,8 @@ impl PlantConfig {
         self.command_timeout_s.unwrap_or(DEFAULT_COMMAND_TIMEOUT_S)
     }
 
-    /// The command timeout in ns for a period of `period_ns`.
-    /// (`period_ns` is unused since the timeout is a time; kept so that every caller converts
-    /// the same way.)
-    pub fn command_timeout_ns(&self, _period_ns: u64) -> u64 {
+    /// The command timeout in ns.
+    pub fn command_timeout_ns(&self) -> u64 {
         // Validated: finite, 3 periods to 10 s, so the product fits.
         (self.command_timeout_s() * 1e9).round() as u64
     }

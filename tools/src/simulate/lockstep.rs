@@ -104,7 +104,7 @@ impl<'a, H: Hardware> Lockstep<'a, H> {
         let in_tick = scenario.timing.trigger == TriggerMode::Sensor;
         let cfg = CoreConfig {
             period_ns,
-            command_timeout_ns: scenario.plant.command_timeout_ns(period_ns),
+            command_timeout_ns: scenario.plant.command_timeout_ns(),
             invalid_command_limit: INVALID_COMMAND_LIMIT,
             sender_pid: 0,
         };
