@@ -14,6 +14,7 @@ mod event;
 mod frames;
 mod header;
 mod identity;
+mod iox2_cli;
 mod peers;
 mod root;
 mod service;
@@ -31,6 +32,7 @@ pub use frames::{
 };
 pub use header::{FrameHeader, PROTOCOL_VERSION};
 pub use identity::{controller_port_name, sender_of, Sender, CONTROLLER_PORT};
+pub use iox2_cli::{iox2_config_toml, iox2_config_toml_for, IOX2_LOCAL_CONFIG};
 pub use peers::{cleanup_dead_nodes, list_nodes, live_peers, PeerNode};
 pub use root::{
     check_ipc_root, check_root_at, ipc_prefix, ipc_root, private_root_name, DEFAULT_ROOT,

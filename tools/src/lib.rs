@@ -9,6 +9,7 @@ pub mod cyclictest;
 pub mod daemons;
 pub mod doctor;
 pub mod error;
+pub mod iox2_config;
 pub mod launcher;
 pub mod pingpong;
 pub mod plot;

@@ -155,6 +155,18 @@ enum Command {
         #[arg(long)]
         law: Option<String>,
     },
+    /// The iceoryx2 config file that lets iceoryx2's own tools (`iox2 service list`, `iox2
+    /// node list`) see this root's armloop services: printed, or written as
+    /// DIR/config/iceoryx2.toml.
+    #[command(name = "iox2-config")]
+    Iox2Config {
+        /// Write DIR/config/iceoryx2.toml instead of printing it.
+        #[arg(long, value_name = "DIR")]
+        write: Option<PathBuf>,
+        /// Replace an existing DIR/config/iceoryx2.toml with other content.
+        #[arg(long, requires = "write")]
+        force: bool,
+    },
     #[command(name = "chaos", hide = true)]
     Chaos {
         /// Trials.
@@ -213,6 +225,9 @@ fn main() -> ExitCode {
         Command::Up { scenario, out } => tools::service::up::command(scenario, out),
         Command::Down { arm } => tools::service::down::command(&arm),
         Command::Status => tools::service::status::command(),
+        Command::Iox2Config { write, force } => {
+            tools::iox2_config::command(write.as_deref(), force)
+        }
         Command::Ctl {
             arm,
             request,
