@@ -47,7 +47,6 @@ pub struct ControllerCycle {
     /// The first fault latched (the report's).
     first_fault: Option<Fault>,
     last: Option<SensorFrame>,
-    last_used_sequence: u64,
     /// The tip reference of the last command (telemetry when a law without a time
     /// trajectory is not stepped).
     last_x_ref: Vec2,
@@ -97,7 +96,6 @@ impl ControllerCycle {
             first_fault: None,
             arm: Arm::new(&s.arm),
             last: None,
-            last_used_sequence: 0,
             last_x_ref: Vec2::zeros(),
             law_fault: None,
         }
@@ -282,14 +280,23 @@ impl ControllerCycle {
         let measured = f
             .has(sensor_status::HAS_VELOCITY)
             .then(|| Vec2::new(f.dq[0], f.dq[1]));
-        let periods = if self.last_used_sequence == 0 {
-            1
-        } else {
-            f.header.sequence - self.last_used_sequence
+        // The time between the two samples, from their sample times (the watchdog took this
+        // one only if it was sampled after the last one used). Not the sequence numbers: a
+        // plant that skipped releases (a host stall) numbers its next frame one on, though
+        // it was sampled several periods later, and the motion of all those periods over one
+        // period reads a velocity many times too high, which the D term and the speed limit
+        // then act on. Of the emulator's plants, one period between frames gives exactly
+        // `period_s` (same product), so runs without a stall are unchanged bit for bit.
+        let dt = match &self.last {
+            Some(prev) => {
+                f.header
+                    .sample_time_ns
+                    .saturating_sub(prev.header.sample_time_ns) as f64
+                    * 1e-9
+            }
+            None => self.period_s,
         };
-        self.estimator
-            .step(q, measured, periods as f64 * self.period_s);
-        self.last_used_sequence = f.header.sequence;
+        self.estimator.step(q, measured, dt);
         self.last = Some(*f);
     }
 
