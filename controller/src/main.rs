@@ -41,6 +41,13 @@ struct Cli {
     /// thread of its own).
     #[arg(long, hide = true, value_enum, default_value_t = PanicSite::Loop)]
     inject_panic_in: PanicSite,
+    /// Fault injection: once this many cycles ran, the loop thread alone stalls for
+    /// `--inject-stall-ms` (systemd watchdog tests).
+    #[arg(long, hide = true)]
+    inject_stall_after: Option<u64>,
+    /// Fault injection: how long the stall of `--inject-stall-after` lasts (ms).
+    #[arg(long, hide = true, default_value_t = 5000)]
+    inject_stall_ms: u64,
 }
 
 /// The exit code of a controller that panicked (and sent BRAKE on its way out).
@@ -57,11 +64,15 @@ fn run(cli: Cli) -> Result<bool, ControllerError> {
     let stop = armloop_rt::install_termination_flag()?;
     // A panic on any thread raises `stop`: the loop leaves through its brake commands.
     armloop_rt::install_panic_guard("controller", &stop);
+    // Before any real-time set-up: the notifier thread stays SCHED_OTHER and unpinned.
+    let _notify = armloop_rt::notify::start("controller", &stop)?;
     let inject = FaultInjection {
         nan_command_after_cycles: cli.inject_nan_command_after,
         rearm: cli.rearm,
         panic_after_cycles: cli.inject_panic_after,
         panic_in: cli.inject_panic_in,
+        stall_after_cycles: cli.inject_stall_after,
+        stall_ms: cli.inject_stall_ms,
     };
     let report = if cli.service {
         run_controller_service(&scenario, &file, cli.out.as_deref(), &stop, &inject)?

@@ -268,6 +268,12 @@ pub fn run_driver_with<H: Hardware>(
     let t0 = (clock.now_ns() / cfg.period_ns + 2) * cfg.period_ns;
     let mut ticker = Ticker::new(t0, cfg.period_ns)?;
 
+    // The sensor and command services are open and the hardware is started (systemd's
+    // READY; a no-op without NOTIFY_SOCKET).
+    armloop_rt::notify::ready(
+        &cfg.role,
+        &format!("{} of arm {}: serving", cfg.role, cfg.arm_name),
+    );
     let counted = counting_is_active();
     prefault_pool();
     let allocations_before = thread_rt_alloc_stats();
@@ -353,6 +359,8 @@ fn run_ticks<H: Hardware>(
         if cfg.max_ticks.is_some_and(|m| core.counters().ticks >= m) {
             return Ok("max_ticks");
         }
+        // The systemd watchdog is fed only while this advances (armloop_rt::notify).
+        armloop_rt::notify::beat();
         let Some(release) = ticker.wait_next(clock) else {
             continue;
         };

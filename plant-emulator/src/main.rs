@@ -92,6 +92,8 @@ fn run(
     let stop = armloop_rt::install_termination_flag()?;
     // A panic on any thread raises `stop`: the loop leaves through its safe stop.
     armloop_rt::install_panic_guard("plant-emulator", &stop);
+    // Before the driver loop's real-time set-up: the notifier thread stays SCHED_OTHER, unpinned.
+    let _notify = armloop_rt::notify::start("plant-emulator", &stop)?;
     let mut hw = plant_emulator::registry::build(&scenario)?;
     let period_ns = scenario.timing.period_ns();
     let cfg = DriverConfig {

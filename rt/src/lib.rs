@@ -1,7 +1,8 @@
 //! Real-time plumbing shared by both daemons: CLOCK_MONOTONIC, absolute-time sleeps, the
 //! hard-periodic ticker with its skip policy, process set-up (SCHED_FIFO, mlockall, CPU
 //! pinning, /dev/cpu_dma_latency), host facts, termination signals, preallocated timing
-//! histograms and event logs, and the counting allocator that proves a loop allocates nothing.
+//! histograms and event logs, the counting allocator that proves a loop allocates nothing,
+//! and systemd's READY/WATCHDOG notification (`notify`).
 //!
 //! This crate is not in DESIGN.md's table: both the controller and hw-driver need the same
 //! clock and set-up, and neither may depend on the other, so it lives here once.
@@ -15,6 +16,7 @@ mod histogram;
 mod hlog_read;
 mod host;
 mod interval_log;
+pub mod notify;
 mod panic_guard;
 mod peer_watch;
 mod recent_flags;

@@ -44,6 +44,11 @@ pub struct FaultInjection {
     pub panic_after_cycles: Option<u64>,
     /// Where the injected panic happens.
     pub panic_in: PanicSite,
+    /// At this cycle, the loop thread alone sleeps for `stall_ms` (the process and its other
+    /// threads go on): what a stalled loop looks like to systemd's watchdog.
+    pub stall_after_cycles: Option<u64>,
+    /// How long the injected stall lasts (ms).
+    pub stall_ms: u64,
 }
 
 impl FaultInjection {
@@ -55,6 +60,9 @@ impl FaultInjection {
         }
         if self.panic_after_cycles.is_some() {
             v.push("--inject-panic-after");
+        }
+        if self.stall_after_cycles.is_some() {
+            v.push("--inject-stall-after");
         }
         v
     }
@@ -115,7 +123,8 @@ impl FaultInjection {
     }
 
     /// The command of loop cycle `cycles` (counted from 0), `out` the cycle's decision: adds
-    /// `REARM` to the first enabled commands, or poisons the torque from the given cycle on.
+    /// `REARM` to the first enabled commands, poisons the torque from the given cycle on, or
+    /// stalls the loop thread once (a sleep: allocation-free).
     pub(crate) fn on_command(&self, cycles: u64, out: &CycleOutput, cmd: &mut CommandFrame) {
         if self.rearm && cycles < REARM_CYCLES && out.flags & command_flags::ENABLE != 0 {
             cmd.flags |= command_flags::REARM;
@@ -126,6 +135,9 @@ impl FaultInjection {
         if self.panic_in == PanicSite::Loop && self.panic_after_cycles.is_some_and(|n| cycles >= n)
         {
             panic!("injected panic in the controller's real-time loop");
+        }
+        if self.stall_after_cycles == Some(cycles) {
+            std::thread::sleep(std::time::Duration::from_millis(self.stall_ms));
         }
     }
 }

@@ -120,6 +120,20 @@ fn guarded_loop(
 ) -> Result<run_loop::LoopEnd, ControllerError> {
     inject.check_plant(&scenario.arm_name, d.peer.pid())?;
     inject.start_side_panic(scenario.timing.period_ns())?;
+    // Publishers, subscribers and (service mode) the control service are open.
+    armloop_rt::notify::ready(
+        "controller",
+        &format!(
+            "controller of arm {}: {} mode, {} us period",
+            scenario.arm_name,
+            if service.is_some() {
+                "service"
+            } else {
+                "batch"
+            },
+            scenario.timing.period_us
+        ),
+    );
     let mut sequence = 0u64;
     let ended = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
         run_loop::run_loop(d, cycle, total_cycles, stop, inject, &mut sequence, service)

@@ -54,6 +54,8 @@ pub(crate) fn run_loop(
             if stop.is_raised() {
                 break "terminated";
             }
+            // The systemd watchdog is fed only while this advances (armloop_rt::notify).
+            armloop_rt::notify::beat();
             let next = match d.sensor_trigger.as_mut() {
                 Some(t) => t.wait_next(&mut d.clock, &d.sensors, &mut d.pending, |seq| {
                     cycle.observe_sequence(seq)

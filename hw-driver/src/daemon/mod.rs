@@ -135,6 +135,8 @@ fn serve_dynamixel(
     let latency_timer = lower_latency(&cfg.port);
     let stop = armloop_rt::install_termination_flag()?;
     armloop_rt::install_panic_guard("hw-driver", &stop);
+    // Before the driver loop's real-time set-up: the notifier thread stays SCHED_OTHER, unpinned.
+    let _notify = armloop_rt::notify::start("hw-driver", &stop)?;
     let mut backend = DynamixelBackend::new(cfg)?;
     let rt_log = match args.out.as_deref() {
         Some(dir) => {
@@ -254,6 +256,8 @@ fn serve_replay(
     }
     let stop = armloop_rt::install_termination_flag()?;
     armloop_rt::install_panic_guard("hw-driver", &stop);
+    // Before the driver loop's real-time set-up: the notifier thread stays SCHED_OTHER, unpinned.
+    let _notify = armloop_rt::notify::start("hw-driver", &stop)?;
     let dcfg = driver_config(scenario, "hw-driver-replay", args.max_ticks);
     let opts = DriverOptions {
         sensor_triggered: scenario.timing.trigger == scenarios::TriggerMode::Sensor,
