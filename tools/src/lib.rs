@@ -18,5 +18,6 @@ pub mod run_dir;
 pub mod service;
 pub mod simulate;
 pub mod summary;
+pub mod units;
 
 pub use error::ToolError;

@@ -155,6 +155,25 @@ enum Command {
         #[arg(long)]
         law: Option<String>,
     },
+    /// Write the systemd template units of the daemons (and, per `--scenario`, the arm's
+    /// scenario and its controller's backend binding) (README, Running under systemd).
+    InstallUnits {
+        /// `User=` of every unit (default: the user running this command).
+        #[arg(long)]
+        user: Option<String>,
+        /// Unit folder (default: /etc/systemd/system).
+        #[arg(long)]
+        dir: Option<PathBuf>,
+        /// Folder of the per-arm scenarios `<arm>.toml` (default: /etc/armloop).
+        #[arg(long)]
+        config_dir: Option<PathBuf>,
+        /// Folder of controller, plant-emulator and hw-driver (default: beside armloop).
+        #[arg(long)]
+        bin_dir: Option<PathBuf>,
+        /// A scenario to install for its arm (repeatable, one per arm).
+        #[arg(long)]
+        scenario: Vec<PathBuf>,
+    },
     #[command(name = "chaos", hide = true)]
     Chaos {
         /// Trials.
@@ -219,6 +238,19 @@ fn main() -> ExitCode {
             trajectory,
             law,
         } => tools::service::ctl::command(&arm, &request, trajectory.as_deref(), law.as_deref()),
+        Command::InstallUnits {
+            user,
+            dir,
+            config_dir,
+            bin_dir,
+            scenario,
+        } => tools::units::command(&tools::units::InstallRequest {
+            user,
+            dir,
+            config_dir,
+            bin_dir,
+            scenarios: scenario,
+        }),
         Command::Chaos { runs, seed, out } => {
             tools::chaos::command(&tools::chaos::ChaosRequest { runs, seed, out })
         }
