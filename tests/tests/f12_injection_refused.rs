@@ -39,9 +39,10 @@ fn f12_the_controller_refuses_fault_injection_unless_its_plant_is_the_emulator()
         };
         run_driver(MockHardware::new(), &cfg, &driver_stop)
     });
-    let cases: [&[&str]; 2] = [
+    let cases: [&[&str]; 3] = [
         &["--inject-nan-command-after", "100"],
         &["--inject-panic-after", "100"],
+        &["--inject-stall-after", "100"],
     ];
     let mut failures = Vec::new();
     for flags in cases {
