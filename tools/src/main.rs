@@ -90,6 +90,16 @@ enum Command {
         /// Do not run cyclictest even if it is installed.
         #[arg(long)]
         no_cyclictest: bool,
+        /// Instead of the floor: N service-mode arms at once, each looping the default
+        /// trajectory for --duration s; per-arm figures into bench-arms.json (README, Many arms).
+        #[arg(long)]
+        arms: Option<usize>,
+        /// With --arms: SIGKILL this arm's plant (0-based) --at T s into the window.
+        #[arg(long, requires = "at")]
+        kill_plant: Option<usize>,
+        /// With --kill-plant: seconds into the window.
+        #[arg(long, requires = "kill_plant")]
+        at: Option<f64>,
     },
     /// Check what real-time operation needs on this host and say what to change.
     Doctor {
@@ -132,6 +142,9 @@ enum Command {
         /// Scenario file (default: the built-in default scenario).
         #[arg(long)]
         scenario: Option<PathBuf>,
+        /// The arm's name instead of the scenario's `arm_name` (one scenario, several arms).
+        #[arg(long)]
+        arm: Option<String>,
         /// Run folder (default: runs/<UTC timestamp>).
         #[arg(long)]
         out: Option<PathBuf>,
@@ -198,9 +211,27 @@ fn main() -> ExitCode {
             period_us,
             duration,
             priority,
+            out,
+            arms: Some(arms),
+            kill_plant,
+            at,
+            ..
+        } => tools::bench::arms::command(&tools::bench::arms::ArmsRequest {
+            arms,
+            duration_s: duration as f64,
+            period_us,
+            priority,
+            out,
+            kill_plant: kill_plant.zip(at),
+        }),
+        Command::Bench {
+            period_us,
+            duration,
+            priority,
             runs,
             out,
             no_cyclictest,
+            ..
         } => tools::commands::bench(&tools::bench::BenchRequest {
             period_us,
             duration_s: duration,
@@ -210,7 +241,9 @@ fn main() -> ExitCode {
             skip_cyclictest: no_cyclictest,
             ..Default::default()
         }),
-        Command::Up { scenario, out } => tools::service::up::command(scenario, out),
+        Command::Up { scenario, arm, out } => {
+            tools::service::up::command(scenario, arm.as_deref(), out)
+        }
         Command::Down { arm } => tools::service::down::command(&arm),
         Command::Status => tools::service::status::command(),
         Command::Ctl {

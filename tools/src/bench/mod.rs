@@ -2,8 +2,14 @@
 //! `clock_nanosleep` loop, (e) cyclictest when installed, (b) a raw iceoryx2 ping-pong between
 //! two processes, (c) the armloop controller and emulator in timer and in sensor-triggered mode,
 //! and (d) one step of every law; prints each figure (medians over `--runs`) and the ratios
-//! armloop / floor against the targets, and writes `bench.json`.
+//! armloop / floor against the targets, and writes `bench.json`. With `--arms N`,
+//! instead, N service-mode arms at once (`arms`, writing `bench-arms.json`).
 
+pub mod arms;
+mod arms_collect;
+mod arms_proc;
+pub mod arms_report;
+pub mod arms_stats;
 mod figures;
 mod render;
 mod runs;

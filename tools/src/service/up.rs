@@ -1,7 +1,9 @@
-//! `armloop up [--scenario FILE] [--out DIR]`: starts one arm's daemons detached (each in a
-//! process group of its own, no parent-death signal: they outlive the command), the plant (or
-//! driver) and the controller in service mode, with their pid files and logs in the run
-//! folder; refuses an arm that is already up; returns once the control service answers.
+//! `armloop up [--scenario FILE] [--arm NAME] [--out DIR]`: starts one arm's daemons detached
+//! (each in a process group of its own, no parent-death signal: they outlive the command), the
+//! plant (or driver) and the controller in service mode, with their pid files and logs in the
+//! run folder; refuses an arm that is already up; returns once the control service answers.
+//! Several arms share a host: each `up` names its own arm (the scenario's `arm_name`, or
+//! `--arm`), and only that arm's nodes are looked at (dead nodes of any arm are cleaned).
 
 use super::ctl;
 use crate::daemons::daemon_dir_with;
@@ -25,17 +27,35 @@ pub struct Up {
 
 /// Starts the daemons of the scenario `scenario` (default: the built-in default).
 pub fn up(scenario: Option<PathBuf>, out: Option<PathBuf>) -> Result<Up, ToolError> {
+    up_arm(scenario, None, out)
+}
+
+/// As [`up`], the scenario's `arm_name` replaced by `arm` when given (one scenario file for
+/// several arms). The default run folder is `runs/<UTC timestamp>-<arm>`.
+pub fn up_arm(
+    scenario: Option<PathBuf>,
+    arm: Option<&str>,
+    out: Option<PathBuf>,
+) -> Result<Up, ToolError> {
     let req = RunRequest {
         scenario,
         duration_s: None,
         out,
     };
-    let (s, file) = resolve_scenario(&req)?;
+    let (mut s, file) = resolve_scenario(&req)?;
+    if let Some(a) = arm {
+        ipc_types::validate_arm_name(a)?;
+        s.arm_name = a.to_string();
+        s.validate(&format!("{file} (--arm {a})"))?;
+    }
     let plan = plan(&s, &file, &LaunchOptions::default())?;
     let bins = daemon_dir_with(&plan.binaries())?;
     let busy: Vec<String> = ipc_types::list_nodes()
         .into_iter()
+        // A daemon of this arm makes it busy; an operator's tool on its channels (`armloop
+        // ctl`, a monitor, the bench's collector, a test's observer) does not.
         .filter(|p| p.alive && p.arm() == s.arm_name)
+        .filter(|p| !p.role().starts_with("armloop-") && !p.role().starts_with("test-"))
         .map(|p| format!("{} (pid {})", p.name, p.pid))
         .collect();
     if !busy.is_empty() {
@@ -45,7 +65,8 @@ pub fn up(scenario: Option<PathBuf>, out: Option<PathBuf>) -> Result<Up, ToolErr
         });
     }
     let _ = ipc_types::cleanup_dead_nodes();
-    let dir = run_dir::create(req.out.as_deref())?;
+    let out = req.out.clone().unwrap_or_else(|| default_dir(&s.arm_name));
+    let dir = run_dir::create(Some(&out))?;
     let scenario_path = run_dir::write(&dir, "scenario.toml", &s.to_toml_string()?)?;
     let sc = scenario_path.display().to_string();
     let d = dir.display().to_string();
@@ -112,6 +133,19 @@ pub fn up(scenario: Option<PathBuf>, out: Option<PathBuf>) -> Result<Up, ToolErr
     })
 }
 
+/// `runs/<UTC timestamp>-<arm>`, with a suffix if taken (two arms started within the same
+/// second get folders of their own).
+fn default_dir(arm: &str) -> PathBuf {
+    let base = PathBuf::from("runs").join(format!("{}-{arm}", run_dir::utc_timestamp()));
+    let mut dir = base.clone();
+    let mut n = 1;
+    while dir.exists() {
+        dir = PathBuf::from(format!("{}-{n}", base.display()));
+        n += 1;
+    }
+    dir
+}
+
 /// Starts `bin args` detached: stdin null, stdout and stderr into `<dir>/<name>.log`, its pid
 /// into `<dir>/<name>.pid`.
 fn detach(name: &str, bin: &Path, args: &[&str], dir: &Path) -> Result<u32, ToolError> {
@@ -176,8 +210,12 @@ fn last_line(path: &Path) -> String {
 }
 
 /// `armloop up`: prints what started; exit 1 on failure.
-pub fn command(scenario: Option<PathBuf>, out: Option<PathBuf>) -> std::process::ExitCode {
-    match up(scenario, out) {
+pub fn command(
+    scenario: Option<PathBuf>,
+    arm: Option<&str>,
+    out: Option<PathBuf>,
+) -> std::process::ExitCode {
+    match up_arm(scenario, arm, out) {
         Ok(u) => {
             println!(
                 "{} up: controller pid {}, {} pid {}, run folder {} (braked until `armloop ctl {} start ...` or `hold`)",

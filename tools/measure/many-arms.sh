@@ -1,0 +1,38 @@
+#!/usr/bin/env bash
+# many-arms.sh: `armloop bench --arms N` RUNS times for each N, then the fault-isolation run
+# (arm 0's plant SIGKILLed half-way) RUNS times, and one line per arm, window and run from each
+# bench-arms.json: wake-up p50 / p99 / max (µs), deadline misses, skipped releases, frames
+# lost, tracking RMS (mm), CPU % of controller and plant, the end state. The figures of README
+# "Many arms" come from this script.
+#
+# Usage: [OUT=DIR] tools/measure/many-arms.sh [RUNS=3] [SECONDS=30] [ARMS="2 4"]
+set -euo pipefail
+cd "$(dirname "$0")/../.."
+runs=${1:-3}
+secs=${2:-30}
+arms=${3:-"2 4"}
+out=${OUT:-runs/many-arms-$(date -u +%Y%m%d-%H%M%S)}
+cargo build --release --quiet --bins
+mkdir -p "$out"
+row() {
+    jq -r --arg tag "$1" '.per_arm[] as $a | $a.windows[] |
+        [$tag, $a.arm, .label, (.wakeup_us.p50|floor), (.wakeup_us.p99|floor), (.wakeup_us.max|floor),
+         .deadline_misses, .skipped_releases, (.frames_lost // "-"),
+         ((.tracking_rms_mm // 0)*1000|round/1000), ((.controller_cpu_pct // 0)*10|round/10),
+         ((.plant_cpu_pct // 0)*10|round/10), $a.final_state + ($a.final_fault | if . == "" then "" else " (" + . + ")" end)]
+        | @tsv' "$2"
+}
+echo -e "run\tarm\twindow\twake50\twake99\twakemax\tmisses\tskipped\tlost\trms_mm\tctl_cpu%\tplant_cpu%\tend"
+for n in $arms; do
+    for k in $(seq 1 "$runs"); do
+        d="$out/arms$n-run$k"
+        target/release/armloop bench --arms "$n" --duration "$secs" --out "$d" > "$d.txt"
+        row "arms$n-run$k" "$d/bench-arms.json"
+    done
+    for k in $(seq 1 "$runs"); do
+        d="$out/arms$n-kill-run$k"
+        target/release/armloop bench --arms "$n" --duration "$secs" --kill-plant 0 \
+            --at "$((secs / 2))" --out "$d" > "$d.txt"
+        row "arms$n-kill-run$k" "$d/bench-arms.json"
+    done
+done
