@@ -5,14 +5,14 @@
 # lost, tracking RMS (mm), CPU % of controller and plant, the end state. The figures of README
 # "Many arms" come from this script.
 #
-# Usage: [OUT=DIR] tools/measure/many-arms.sh [RUNS=3] [SECONDS=30] [ARMS="2 4"]
+# Usage: [OUT=DIR] [SKIP_BUILD=1] tools/measure/many-arms.sh [RUNS=3] [SECONDS=30] [ARMS="2 4"]
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 runs=${1:-3}
 secs=${2:-30}
 arms=${3:-"2 4"}
 out=${OUT:-runs/many-arms-$(date -u +%Y%m%d-%H%M%S)}
-cargo build --release --quiet --bins
+[[ -n ${SKIP_BUILD:-} ]] || cargo build --release --quiet --bins
 mkdir -p "$out"
 row() {
     jq -r --arg tag "$1" '.per_arm[] as $a | $a.windows[] |

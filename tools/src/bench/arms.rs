@@ -82,6 +82,14 @@ pub fn check(req: &ArmsRequest) -> Result<(), ToolError> {
 /// The scenario of arm `name`: the floor bench's (the default scenario, the deadline watchdog
 /// counting but not latching, the default stale limits) on the default CPU placement: every
 /// controller shares the controller's CPU, every plant the plant's.
+///
+/// ASSUMPTION (bench, emulated arms only): the torque and tracking limits 10x the shipped
+/// ones. On this host's bad minutes a 20-35 ms vCPU stall makes the PD law answer stale data
+/// with a torque spike (9.5 N m against tau_max 5 N m, measured), which rightly stops a real
+/// arm; here it would end an arm's tracking for the rest of the window on every run, and the
+/// figures the bench is for (timing and tracking of arms that share a host) with it. The
+/// stale-sensor limit and the plant's command timeout stay as shipped, so a plant's death
+/// still brakes its arm at once.
 fn scenario(req: &ArmsRequest, name: &str) -> Result<Scenario, ToolError> {
     let b = BenchRequest {
         period_us: req.period_us,
@@ -92,6 +100,10 @@ fn scenario(req: &ArmsRequest, name: &str) -> Result<Scenario, ToolError> {
     let mut s = bench_scenario(&b, name, TriggerMode::Timer, false)?;
     s.name = format!("bench-arms-{name}");
     s.timing.duration_s = None;
+    let l = &mut s.safety.limits;
+    l.tau_max = l.tau_max.map(|t| t.map(|x| x * 10.0));
+    l.tracking_error_max_m = l.tracking_error_max_m.map(|x| x * 10.0);
+    s.validate(&format!("bench scenario ({name})"))?;
     Ok(s)
 }
 
@@ -170,7 +182,7 @@ pub fn run(req: &ArmsRequest) -> Result<(PathBuf, ArmsReport), ToolError> {
         let name = arm_name(k);
         let s = scenario(req, &name)?;
         let text = format!(
-            "# armloop bench --arms {}: arm {k} of {}, the default scenario at {} µs, FIFO {}.\n# The deadline watchdog counts misses but does not latch (the bench reports them).\n{}",
+            "# armloop bench --arms {}: arm {k} of {}, the default scenario at {} µs, FIFO {}.\n# The deadline watchdog counts misses but does not latch (the bench reports them); the\n# torque and tracking limits are 10x the shipped ones (host stalls; tools/src/bench/arms.rs).\n{}",
             req.arms,
             req.arms,
             req.period_us,
@@ -442,6 +454,8 @@ mod tests {
             ("bench0", "bench1")
         );
         assert_eq!(a.timing.duration_s, None);
+        assert_eq!(a.safety.limits.tau_max, Some([50.0, 50.0]));
+        assert!((a.safety.limits.tracking_error_max_m.unwrap() - 0.2).abs() < 1e-12);
         assert_eq!(
             placement(&a),
             "controller CPU 1 FIFO 80, plant CPU 0 FIFO 79"
