@@ -18,8 +18,9 @@ row() {
     jq -r --arg tag "$1" '.per_arm[] as $a | $a.windows[] |
         [$tag, $a.arm, .label, (.wakeup_us.p50|floor), (.wakeup_us.p99|floor), (.wakeup_us.max|floor),
          .deadline_misses, .skipped_releases, (.frames_lost // "-"),
-         ((.tracking_rms_mm // 0)*1000|round/1000), ((.controller_cpu_pct // 0)*10|round/10),
-         ((.plant_cpu_pct // 0)*10|round/10), $a.final_state + ($a.final_fault | if . == "" then "" else " (" + . + ")" end)]
+         (if .tracking_rms_mm == null then "-" else (.tracking_rms_mm*1000|round/1000) end),
+         (if .controller_cpu_pct == null then "-" else (.controller_cpu_pct*10|round/10) end),
+         (if .plant_cpu_pct == null then "-" else (.plant_cpu_pct*10|round/10) end), $a.final_state + ($a.final_fault | if . == "" then "" else " (" + . + ")" end)]
         | @tsv' "$2"
 }
 echo -e "run\tarm\twindow\twake50\twake99\twakemax\tmisses\tskipped\tlost\trms_mm\tctl_cpu%\tplant_cpu%\tend"
