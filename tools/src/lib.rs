@@ -17,6 +17,7 @@ pub mod reproduce;
 pub mod run_dir;
 pub mod service;
 pub mod simulate;
+pub mod soak;
 pub mod summary;
 
 pub use error::ToolError;

@@ -155,6 +155,29 @@ enum Command {
         #[arg(long)]
         law: Option<String>,
     },
+    /// Run the default arm (or a scenario's) in service mode for DURATION, its trajectory
+    /// looped, re-armed after a host stall's fault, and write soak-report.json and .md
+    /// (README, Soak; `tools/measure/soak.sh` adds the load).
+    Soak {
+        /// How long: seconds, or with s, m or h (20s, 10m, 1h).
+        #[arg(long, value_parser = tools::soak::parse_duration)]
+        duration: f64,
+        /// Soak folder (the arm's run folder is OUT/run; default: runs/<UTC timestamp>).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Scenario file (default: the built-in default scenario); its trajectory is looped.
+        #[arg(long)]
+        scenario: Option<PathBuf>,
+        /// Window of the report's per-window figures.
+        #[arg(long, default_value = "10m", value_parser = tools::soak::parse_duration)]
+        window: f64,
+        /// Seconds between RSS, /dev/shm and disk samples.
+        #[arg(long, default_value_t = tools::soak::SAMPLE_S)]
+        sample: f64,
+        /// Most disk the run folder may use (MiB) for "disk bounded" to pass.
+        #[arg(long, default_value_t = tools::soak::DISK_LIMIT_MIB)]
+        disk_limit_mib: u64,
+    },
     #[command(name = "chaos", hide = true)]
     Chaos {
         /// Trials.
@@ -219,6 +242,21 @@ fn main() -> ExitCode {
             trajectory,
             law,
         } => tools::service::ctl::command(&arm, &request, trajectory.as_deref(), law.as_deref()),
+        Command::Soak {
+            duration,
+            out,
+            scenario,
+            window,
+            sample,
+            disk_limit_mib,
+        } => tools::soak::command(&tools::soak::SoakRequest {
+            duration_s: duration,
+            out,
+            scenario,
+            window_s: window,
+            sample_s: sample,
+            disk_limit_bytes: disk_limit_mib << 20,
+        }),
         Command::Chaos { runs, seed, out } => {
             tools::chaos::command(&tools::chaos::ChaosRequest { runs, seed, out })
         }
