@@ -19,14 +19,23 @@ pub const FAULT_LOOKBACK_S: f64 = 2.0;
 /// Faults that a daemon stopped by the host can latch by itself: no frame in time
 /// (`sensor_stale`), late commands (`deadline_fault`), a sensor-sequence gap, and the
 /// plant's brake after its command timeout (`plant_braked`, which the controller sees).
-/// Every other fault (limits, tracking, invalid frames, the operator's stop) is not a timing
-/// fault and is never re-armed.
 pub const STALL_FAULTS: [&str; 4] = [
     "sensor_stale",
     "deadline_fault",
     "sequence_gap",
     "plant_braked",
 ];
+
+/// A limit (torque, speed, tracking) latched at most this long after a host stall ended is
+/// the law's answer to the stall: the reference ran on while neither daemon did, so the
+/// error, and with it the command, jumps in the first cycles after it (seen on this host: a
+/// 27 ms stall of both daemons, then `limit_exceeded` on the torque 28 ms later).
+/// ASSUMPTION: 0.25 s covers those first cycles; a limit later than that is not re-armed.
+pub const LIMIT_AFTER_STALL_S: f64 = 0.25;
+
+/// Every other fault (invalid frames, the operator's stop, a limit not right after a stall)
+/// is not caused by a host stall and is never re-armed.
+pub const LIMIT_FAULT: &str = "limit_exceeded";
 
 /// A loss with what explains it.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -58,7 +67,10 @@ pub fn explain(
             let near = |t: f64| (t - l.t_s).abs() <= MATCH_S;
             let stall = stalls
                 .iter()
-                .filter(|s| near(s.t_s) && overflows(l.channel, period_ns, s))
+                .filter(|s| {
+                    s.overlaps(l.t_s - MATCH_S, l.t_s + MATCH_S)
+                        && overflows(l.channel, period_ns, s)
+                })
                 .max_by(|a, b| a.length_us.total_cmp(&b.length_us));
             let cause = match stall {
                 Some(s) => Some(format!(
@@ -110,26 +122,36 @@ pub fn classify(
     plant_alive: bool,
     stalls: &[Stall],
 ) -> FaultSeen {
+    let timing = STALL_FAULTS.contains(&fault);
+    let lookback = if timing {
+        FAULT_LOOKBACK_S
+    } else {
+        LIMIT_AFTER_STALL_S
+    };
     let longest = |side: Side| {
         stalls
             .iter()
-            .filter(|s| s.side == side && s.t_s >= t_s - FAULT_LOOKBACK_S && s.t_s <= t_s + 0.5)
+            .filter(|s| s.side == side && s.overlaps(t_s - lookback, t_s + 0.5))
             .map(|s| s.length_us)
             .fold(0.0, f64::max)
     };
     let evidence = host_stall(longest(Side::Controller), longest(Side::Plant));
     let (host, cause) = if !plant_alive {
         (None, "the plant process is gone".to_string())
-    } else if !STALL_FAULTS.contains(&fault) {
+    } else if !timing && fault != LIMIT_FAULT {
         (None, format!("{fault} is not a timing fault"))
     } else {
         match evidence {
-            Some(e) => (Some(e.clone()), e),
+            Some(e) if timing => (Some(e.clone()), e),
+            Some(e) => (
+                Some(e.clone()),
+                format!(
+                    "{e}, at most {LIMIT_AFTER_STALL_S} s before it: the law's answer to the stall"
+                ),
+            ),
             None => (
                 None,
-                format!(
-                    "no stall of {HOST_STALL_US:.0} µs or more in the {FAULT_LOOKBACK_S} s before it"
-                ),
+                format!("no stall of {HOST_STALL_US:.0} µs or more in the {lookback} s before it"),
             ),
         }
     };
@@ -388,10 +410,19 @@ mod tests {
             classify("deadline_fault", "", 102.0, true, &stalls).host_stall,
             None
         );
-        // A tracking or limit fault is not a timing fault, stall or not.
-        let f = classify("limit_exceeded", "", 99.05, true, &stalls);
+        // A limit right after a host stall is the law's answer to it; later, it is not.
+        let f = classify("limit_exceeded", "torque", 99.05, true, &stalls);
+        assert!(f.cause.contains("the law's answer"), "{}", f.cause);
+        let f = classify("limit_exceeded", "torque", 99.4, true, &stalls);
+        assert_eq!(f.host_stall, None);
+        // Other faults are never a host stall's.
+        let f = classify("invalid_frame", "", 99.05, true, &stalls);
         assert_eq!(f.host_stall, None);
         assert!(f.cause.contains("not a timing fault"));
+        assert_eq!(
+            classify("operator_stop", "", 99.05, true, &stalls).host_stall,
+            None
+        );
     }
 
     #[test]

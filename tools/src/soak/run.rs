@@ -23,6 +23,9 @@ const TICK: Duration = Duration::from_millis(20);
 /// A fault is judged this long after the controller reached `faulted`, so that the frames
 /// that show a stall (sent once the stalled daemon ran again) have arrived.
 const JUDGE_AFTER: Duration = Duration::from_millis(500);
+/// A stalled plant shows its stall only once it runs again: the judgement waits for a
+/// sensor frame sampled after the fault, this long at most.
+const WAIT_FOR_PLANT: Duration = Duration::from_secs(10);
 /// A re-arm is refused while the arm still moves after the brake: retried for this long.
 const REARM_FOR: Duration = Duration::from_secs(10);
 /// A `start` that fails this many times in a row ends the soak.
@@ -168,20 +171,25 @@ pub fn run(req: &SoakRequest, stop: &TerminationFlag) -> Result<SoakOutcome, Too
                     std::thread::sleep(TICK);
                     continue;
                 }
+                let Ok(t) = tracker.lock() else { break };
+                // The fault's own event, the newest of its name since the last re-arm.
+                let ev = t
+                    .events
+                    .iter()
+                    .rev()
+                    .find(|e| e.kind == status.fault && e.t_s >= act_after_s - 1.0);
+                let (t_s, reason) =
+                    ev.map_or((status.t_s, String::new()), |e| (e.t_s, e.reason.clone()));
+                let alive = status.plant_alive && up::alive(arm.plant_pid);
+                let plant_ran = t.last_sensor_s().is_some_and(|s| s > t_s);
+                if alive && !plant_ran && since.elapsed() < WAIT_FOR_PLANT {
+                    drop(t);
+                    std::thread::sleep(TICK);
+                    continue;
+                }
                 faulted_since = None;
-                let mut f = {
-                    let Ok(t) = tracker.lock() else { break };
-                    // The fault's own event, the newest of its name since the last re-arm.
-                    let ev = t
-                        .events
-                        .iter()
-                        .rev()
-                        .find(|e| e.kind == status.fault && e.t_s >= act_after_s - 1.0);
-                    let (t_s, reason) =
-                        ev.map_or((status.t_s, String::new()), |e| (e.t_s, e.reason.clone()));
-                    let alive = status.plant_alive && up::alive(arm.plant_pid);
-                    judge::classify(&status.fault, &reason, t_s, alive, &t.stalls)
-                };
+                let mut f = judge::classify(&status.fault, &reason, t_s, alive, &t.stalls);
+                drop(t);
                 soak.say(format!(
                     "fault {} at {:.1} s ({}): {}",
                     f.fault, f.t_s, f.reason, f.cause
@@ -227,8 +235,9 @@ pub fn run(req: &SoakRequest, stop: &TerminationFlag) -> Result<SoakOutcome, Too
         std::thread::sleep(TICK);
     }
     let ran_s = soak.t0.elapsed().as_secs_f64();
-    // The windows end here: what `down` brings (the brake tail) falls into the last one.
-    let end_ns = clock.now_ns();
+    // The windows end here, at most at the asked length (the last tick overshoots it by a
+    // few ms, which would make a sliver of a window of its own).
+    let end_ns = clock.now_ns().min(t0_ns + (req.duration_s * 1e9) as u64);
     samples.push(sample::take(
         ran_s,
         arm.controller_pid,

@@ -17,12 +17,25 @@ pub enum Side {
     Plant,
 }
 
-/// One stretch in which a daemon did not run its loop (µs), seen at `t_s` (soak time).
+/// One stretch in which a daemon did not run its loop: from `t_s` (soak time) for
+/// `length_us`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Stall {
     pub t_s: f64,
     pub side: Side,
     pub length_us: f64,
+}
+
+impl Stall {
+    /// When the daemon ran again (s).
+    pub fn end_s(&self) -> f64 {
+        self.t_s + self.length_us / 1e6
+    }
+
+    /// True if the stall overlaps `[from_s, to_s]`.
+    pub fn overlaps(&self, from_s: f64, to_s: f64) -> bool {
+        self.t_s <= to_s && self.end_s() >= from_s
+    }
 }
 
 /// The channel whose receiver found a gap in the sequence numbers.
@@ -193,8 +206,9 @@ impl Tracker {
         &mut self.windows[index]
     }
 
+    /// A stall of `length_ns` that ended at `ns` (seen in the first frame after it).
     fn stall(&mut self, ns: u64, side: Side, length_ns: u64) {
-        let t_s = self.t_s(ns);
+        let t_s = self.t_s(ns) - length_ns as f64 / 1e9;
         let w = self.window(ns);
         w.stalls += 1;
         w.max_stall_us = w.max_stall_us.max(length_ns as f64 / 1e3);
@@ -290,6 +304,11 @@ impl Tracker {
             self.loss(now_ns, Channel::Sensor, status.frames_lost - l0);
         }
         self.last_status = Some(status);
+    }
+
+    /// Soak time (s) of the newest sensor frame's sample, if any arrived.
+    pub fn last_sensor_s(&self) -> Option<f64> {
+        self.last_sensor.map(|(_, ns, _)| self.t_s(ns))
     }
 
     /// The newest status, if any arrived.
@@ -397,6 +416,12 @@ mod tests {
         assert_eq!(t.stalls.len(), 1);
         assert_eq!(t.stalls[0].side, Side::Controller);
         assert!((t.stalls[0].length_us - 30_000.0).abs() < 1.0);
+        // It began 30 ms before the frame that showed it.
+        assert!(
+            (t.stalls[0].t_s - 0.005).abs() < 1e-9,
+            "{}",
+            t.stalls[0].t_s
+        );
         let s = &t.summaries(t0 + 10_000 * MS)[0];
         assert_eq!(s.wakeup_us.count, 4);
         assert!((s.wakeup_us.max - 40.0).abs() < 0.1, "{}", s.wakeup_us.max);
@@ -424,6 +449,8 @@ mod tests {
         assert_eq!(t.windows[0].plant_skipped, 40);
         assert_eq!(t.stalls.len(), 1);
         assert_eq!(t.stalls[0].side, Side::Plant);
+        assert!((t.stalls[0].end_s() - 0.052).abs() < 1e-9);
+        assert_eq!(t.last_sensor_s(), Some(0.052));
         assert_eq!(
             t.losses,
             vec![Loss {
