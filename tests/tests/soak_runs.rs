@@ -170,10 +170,10 @@ fn a_fault_no_host_stall_caused_ends_the_soak_and_is_reported_not_re_armed() {
     let out = dir.join("soak");
     let _cleanup = Cleanup(out.clone());
     let sc = scenario(&dir);
+    // Built before the clock starts (bin() builds the binaries once per test process).
+    let mut cmd = soak_command(&out, &sc, "60s");
     let started = Instant::now();
-    let mut child = soak_command(&out, &sc, "60s")
-        .spawn()
-        .expect("armloop soak");
+    let mut child = cmd.spawn().expect("armloop soak");
     // Once the arm runs its trajectory, kill the plant.
     let plant = running_plant(&out, &mut child, started);
     armloop_tests::kill(plant, libc::SIGKILL);
@@ -231,10 +231,10 @@ fn a_stall_of_the_plant_past_the_sensor_stale_limit_is_re_armed_and_the_soak_goe
     let out = dir.join("soak");
     let _cleanup = Cleanup(out.clone());
     let sc = scenario(&dir);
+    // Built before the clock starts (bin() builds the binaries once per test process).
+    let mut cmd = soak_command(&out, &sc, "25s");
     let started = Instant::now();
-    let mut child = soak_command(&out, &sc, "25s")
-        .spawn()
-        .expect("armloop soak");
+    let mut child = cmd.spawn().expect("armloop soak");
     let plant = running_plant(&out, &mut child, started);
     // 1.5 s stopped: past the scenario's 1 s sensor_stale limit, as a long host stall would.
     armloop_tests::kill(plant, libc::SIGSTOP);
