@@ -149,10 +149,17 @@ pub fn classify(
                     "{e}, at most {LIMIT_AFTER_STALL_S} s before it: the law's answer to the stall"
                 ),
             ),
-            None => (
-                None,
-                format!("no stall of {HOST_STALL_US:.0} µs or more in the {lookback} s before it"),
-            ),
+            None => {
+                let (c, p) = (longest(Side::Controller), longest(Side::Plant));
+                (
+                    None,
+                    format!(
+                        "no stall of {HOST_STALL_US:.0} µs or more in the {lookback} s before it (longest: controller {:.1} ms, plant {:.1} ms)",
+                        c / 1e3,
+                        p / 1e3
+                    ),
+                )
+            }
         }
     };
     FaultSeen {

@@ -162,6 +162,12 @@ pub struct Tracker {
     pub sensor_frames: u64,
 }
 
+/// Stalls of at least this long are kept (ns). ASSUMPTION: 5 ms, the upper end of this
+/// host's every-few-hundred-ms preemptions (MACHINE-NOTES.md), so the list stays short while
+/// a stall that was too short to count as a host stall still shows beside the fault after it
+/// (seen under stress-ng: a 13 ms plant stall, then `limit_exceeded` on the speed estimate).
+pub const STALL_RECORD_NS: u64 = 5_000_000;
+
 /// At most this many stalls and events are kept (ASSUMPTION: an hour at this host's rate of
 /// >16 ms stalls, a few per minute, is well below).
 pub const MAX_KEPT: usize = 100_000;
@@ -169,10 +175,11 @@ pub const MAX_KEPT: usize = 100_000;
 impl Tracker {
     /// Windows of `window_ns` from `t0_ns` (CLOCK_MONOTONIC) for a loop of period `period_ns`.
     pub fn new(t0_ns: u64, window_ns: u64, period_ns: u64) -> Result<Self, armloop_rt::RtError> {
-        // The shortest stall that can lose frames (the command buffer's span), capped at the
-        // host-stall threshold: every stall that could explain a loss or a fault is kept.
+        // The shortest stall that can lose frames (the command buffer's span), capped at
+        // STALL_RECORD_NS: every stall that could explain a loss or a fault is kept, and the
+        // shorter ones that show next to a fault they do not explain.
         let command_span = Channel::Command.buffer_frames() * period_ns;
-        let host = (crate::summary::HOST_STALL_US * 1e3) as u64;
+        let host = STALL_RECORD_NS;
         Ok(Self {
             t0_ns,
             window_ns: window_ns.max(1),
