@@ -30,15 +30,25 @@ impl Drop for Cleanup {
 }
 
 /// The default scenario, tolerant of this host's stalls: a stall must not latch a fault these
-/// tests did not ask for (the soak would re-arm it, but a run of them would make the windows'
-/// figures depend on the host's minute); a killed plant is still seen at once.
+/// tests did not ask for; a killed plant is still seen at once. Beyond the shared edits, the
+/// torque and speed limits are raised (5 N m, 12.57 rad/s → 50): on a busy host a 13 ms plant
+/// stall made the law's torque and the speed estimate jump past them (`limit_exceeded`, which
+/// the soak rightly does not take for a host stall below 20 ms).
 fn scenario(dir: &Path) -> PathBuf {
     let text = std::fs::read_to_string(
         Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios/default.toml"),
     )
     .expect("default.toml");
+    let mut text = tolerant_of_host_stalls(&text, false);
+    for (from, to) in [
+        ("dq_max = [12.57, 12.57]", "dq_max = [50.0, 50.0]"),
+        ("tau_max = [5.0, 5.0]", "tau_max = [50.0, 50.0]"),
+    ] {
+        assert!(text.contains(from), "default.toml has no `{from}`");
+        text = text.replacen(from, to, 1);
+    }
     let path = dir.join("soak.toml");
-    std::fs::write(&path, tolerant_of_host_stalls(&text, false)).expect("write scenario");
+    std::fs::write(&path, text).expect("write scenario");
     path
 }
 
