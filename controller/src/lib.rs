@@ -11,6 +11,7 @@ pub mod error;
 pub mod joint_reference;
 pub mod laws;
 pub mod limits;
+pub mod live_report;
 pub mod plan;
 pub mod report;
 pub mod runtime;

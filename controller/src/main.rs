@@ -47,6 +47,7 @@ struct Cli {
 const EXIT_PANICKED: u8 = 4;
 
 fn run(cli: Cli) -> Result<bool, ControllerError> {
+    controller::report::process_started();
     let (scenario, file) = match &cli.scenario {
         Some(p) => (Scenario::load(p)?, p.display().to_string()),
         None => (
@@ -69,12 +70,8 @@ fn run(cli: Cli) -> Result<bool, ControllerError> {
         run_controller_with(&scenario, &file, cli.out.as_deref(), &stop, &inject)?
     };
     if let Some(dir) = &cli.out {
-        let path = dir.join("controller-report.json");
-        let text = serde_json::to_string_pretty(&report).map_err(|e| ControllerError::Output {
-            file: path.display().to_string(),
-            reason: e.to_string(),
-        })?;
-        std::fs::write(&path, text).map_err(|e| ControllerError::Output {
+        let path = dir.join(controller::live_report::REPORT_FILE);
+        armloop_rt::write_json_atomic(&path, &report).map_err(|e| ControllerError::Output {
             file: path.display().to_string(),
             reason: e.to_string(),
         })?;

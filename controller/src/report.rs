@@ -76,4 +76,27 @@ pub struct ControllerReport {
     pub ipc: IpcSummary,
     pub rt: RtSummary,
     pub safety: SafetySummary,
+    /// Version, commit, scenario hash, start (README, "The run folder"); absent from reports
+    /// of earlier versions and of the offline simulator.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub provenance: Option<armloop_rt::Provenance>,
+}
+
+/// When this process started: the first call's time (the daemon's `main` calls it first).
+pub fn process_started() -> std::time::SystemTime {
+    static STARTED: std::sync::OnceLock<std::time::SystemTime> = std::sync::OnceLock::new();
+    *STARTED.get_or_init(std::time::SystemTime::now)
+}
+
+/// The provenance of this process for the scenario `file` (a path, or `builtin:<name>`): the
+/// bytes hashed are the file's as read now, or the built-in text.
+pub fn provenance_of(file: &str) -> armloop_rt::Provenance {
+    let bytes = match file.strip_prefix("builtin:") {
+        Some(name) => scenarios::builtin_scenario(name)
+            .unwrap_or_default()
+            .as_bytes()
+            .to_vec(),
+        None => std::fs::read(file).unwrap_or_default(),
+    };
+    armloop_rt::Provenance::new(&bytes, process_started())
 }

@@ -26,6 +26,9 @@ pub struct HwDriverReport {
     /// The fault that ended the run, one line (None: it ended by a signal or `--max-ticks`).
     #[serde(default)]
     pub fault: Option<String>,
+    /// Version, commit, scenario hash, start (README, "The run folder").
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub provenance: Option<armloop_rt::Provenance>,
 }
 
 /// One bus event as the report carries it.

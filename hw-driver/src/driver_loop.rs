@@ -228,10 +228,13 @@ pub fn run_driver_with<H: Hardware>(
     } else {
         "timer"
     };
-    let (mut timing_sink, timing_writer) = crate::timing_log::start(
-        opts.hlog_dir.as_deref(),
-        format!("{} of arm {}, {trigger} trigger", cfg.role, cfg.arm_name),
-    )?;
+    let (mut timing_sink, timing_writer) =
+        crate::timing_log::start(crate::timing_log::TimingLogConfig {
+            dir: opts.hlog_dir.as_deref(),
+            comment: format!("{} of arm {}, {trigger} trigger", cfg.role, cfg.arm_name),
+            rotation: opts.hlog_rotation,
+            live: opts.live_report.clone(),
+        })?;
     let mut port = IpcPort {
         publisher,
         subscriber,
@@ -271,6 +274,15 @@ pub fn run_driver_with<H: Hardware>(
     let counted = counting_is_active();
     prefault_pool();
     let allocations_before = thread_rt_alloc_stats();
+    let process_before = armloop_rt::alloc_guard::rt_alloc_stats();
+    timing_writer.begin_live(crate::live_report::LiveStatic {
+        rt: rt.clone(),
+        trigger: trigger.to_string(),
+        command_timeout_ns: cfg.command_timeout_ns,
+        heap_before: process_before.heap,
+        pool_before: process_before.pool,
+        counted,
+    });
     let loop_result = {
         let _rt = RtSection::enter();
         run_ticks(
@@ -376,5 +388,35 @@ fn run_ticks<H: Hardware>(
             release.release_ns,
             release.wakeup_latency_ns(),
         ));
+        if timing.wants_counts() {
+            timing.store_counts(&tick_counts(core, port, ticker, timing.dropped));
+        }
+    }
+}
+
+/// The counters the report at exit carries, as of this tick (for the periodic report).
+fn tick_counts<H: Hardware>(
+    core: &DriverCore<H, MonotonicClock>,
+    port: &IpcPort,
+    ticker: &Ticker,
+    timing_log_dropped: u64,
+) -> crate::live_report::TickCounts {
+    let guard = core.guard();
+    let counters = core.counters();
+    crate::live_report::TickCounts {
+        ticks: counters.ticks,
+        skipped_releases: ticker.skipped_total(),
+        sensor_frames: counters.sensor_frames - port.send_failures.min(counters.sensor_frames),
+        command_frames: guard.accepted,
+        invalid_commands: guard.rejected,
+        command_frames_lost: guard.frames_lost,
+        braked_ticks: counters.braked_ticks,
+        no_sample_ticks: counters.no_sample_ticks,
+        hardware_transient_errors: counters.transient_errors,
+        refused_mode_commands: counters.refused_mode,
+        commands_from_others: port.commands_from_others,
+        old_sample_commands: guard.old_sample,
+        clamped_ticks: counters.clamped_ticks,
+        timing_log_dropped,
     }
 }

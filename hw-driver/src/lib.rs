@@ -14,6 +14,7 @@ mod driver_loop;
 pub mod dynamixel;
 mod error;
 mod hardware;
+pub mod live_report;
 pub mod mock;
 mod options;
 pub mod replay;

@@ -13,6 +13,11 @@ pub struct DriverOptions {
     pub command_wait_ns: u64,
     /// Run folder for `plant_tick_latency.hlog` and `round_trip.hlog` (None: no logs).
     pub hlog_dir: Option<std::path::PathBuf>,
+    /// Rollover of those logs (default: one file each).
+    pub hlog_rotation: armloop_rt::RotationPolicy,
+    /// Service mode: the daemon's report, rewritten periodically while the loop runs (needs
+    /// `hlog_dir`: the timing-log thread writes it).
+    pub live_report: Option<crate::live_report::LiveReport>,
 }
 
 /// What a [`crate::Hardware`] backend drives (finding 12): fault injection, which makes a

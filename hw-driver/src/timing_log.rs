@@ -1,10 +1,17 @@
 //! The driver loop's per-tick timing figures leave the loop through a preallocated wait-free
-//! ring; a non-real-time thread turns them into per-second interval histograms and writes
-//! `plant_tick_latency.hlog` and `round_trip.hlog` into the run folder when the loop ends.
+//! ring; a non-real-time thread turns them into per-second interval histograms written into
+//! `plant_tick_latency.hlog` and `round_trip.hlog` as each interval closes (rotated as the
+//! scenario's `[output]` says), and in service mode rewrites the daemon's report periodically
+//! from the same samples and the loop's counters (`crate::live_report`).
 
-use armloop_rt::{IntervalRecorder, RtError, DEFAULT_INTERVAL_NS};
+use crate::live_report::{snapshot, LiveCounters, LiveReport, LiveStatic, TickCounts};
+use armloop_rt::{
+    Clock, HlogOutput, IntervalRecorder, LatencyHistogram, MonotonicClock, RotationPolicy, RtError,
+    DEFAULT_INTERVAL_NS,
+};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::mpsc;
 use std::sync::Arc;
 use std::thread::JoinHandle;
 
@@ -45,9 +52,23 @@ impl TickSample {
     }
 }
 
+/// What the timing log writes and where.
+#[derive(Debug, Clone)]
+pub struct TimingLogConfig<'a> {
+    /// Run folder (`None`: nothing is recorded or written).
+    pub dir: Option<&'a Path>,
+    /// Who recorded (each `.hlog` header says it).
+    pub comment: String,
+    /// Rollover of the `.hlog` files.
+    pub rotation: RotationPolicy,
+    /// Service mode: the periodic report.
+    pub live: Option<LiveReport>,
+}
+
 /// The loop's end of the ring.
 pub struct TimingSink {
     producer: Option<rtrb::Producer<TickSample>>,
+    live: Option<Arc<LiveCounters>>,
     /// Samples that found the ring full.
     pub dropped: u64,
 }
@@ -61,29 +82,64 @@ impl TimingSink {
             }
         }
     }
+
+    /// Shows the loop's counters to the periodic report (relaxed stores; a no-op without one).
+    pub fn store_counts(&self, c: &TickCounts) {
+        if let Some(l) = self.live.as_ref() {
+            l.store(c);
+        }
+    }
+
+    /// True if a periodic report reads the counters (the loop then stores them each tick).
+    pub fn wants_counts(&self) -> bool {
+        self.live.is_some()
+    }
 }
 
 /// The writer thread.
 pub struct TimingWriter {
     handle: Option<JoinHandle<Result<Vec<PathBuf>, RtError>>>,
     done: Arc<AtomicBool>,
+    statics: Option<mpsc::Sender<LiveStatic>>,
 }
 
-/// Starts the writer thread for `dir` (`None`: nothing is recorded or written).
-pub fn start(dir: Option<&Path>, comment: String) -> Result<(TimingSink, TimingWriter), RtError> {
+/// Starts the writer thread (none without a run folder).
+pub fn start(cfg: TimingLogConfig<'_>) -> Result<(TimingSink, TimingWriter), RtError> {
     let done = Arc::new(AtomicBool::new(false));
-    let Some(dir) = dir else {
+    let Some(dir) = cfg.dir else {
         return Ok((
             TimingSink {
                 producer: None,
+                live: None,
                 dropped: 0,
             },
-            TimingWriter { handle: None, done },
+            TimingWriter {
+                handle: None,
+                done,
+                statics: None,
+            },
         ));
     };
     let (producer, mut consumer) = rtrb::RingBuffer::<TickSample>::new(RING_TICKS);
-    let mut recorder = IntervalRecorder::new(&DRIVER_FIGURES, DEFAULT_INTERVAL_NS)?;
-    let dir = dir.to_path_buf();
+    let output = HlogOutput {
+        dir: dir.to_path_buf(),
+        comment: cfg.comment,
+        rotation: cfg.rotation,
+    };
+    let mut recorder = IntervalRecorder::new(&DRIVER_FIGURES, DEFAULT_INTERVAL_NS, output)?;
+    let counters = cfg.live.as_ref().map(|_| Arc::new(LiveCounters::default()));
+    let (statics_tx, statics_rx) = mpsc::channel::<LiveStatic>();
+    let mut live = match (cfg.live, counters.as_ref()) {
+        (Some(l), Some(c)) => Some(Periodic {
+            report: l,
+            counters: Arc::clone(c),
+            statics: None,
+            tick_latency: LatencyHistogram::new()?,
+            round_trip: LatencyHistogram::new()?,
+            next_ns: 0,
+        }),
+        _ => None,
+    };
     let done_w = Arc::clone(&done);
     let handle = std::thread::Builder::new()
         .name("driver-hlog".to_string())
@@ -97,13 +153,22 @@ pub fn start(dir: Option<&Path>, comment: String) -> Result<(TimingSink, TimingW
                     if s.round_trip_ns != NONE {
                         recorder.record(1, s.t_ns, s.round_trip_ns)?;
                     }
+                    if let Some(p) = live.as_mut() {
+                        p.add(&s);
+                    }
                 }
                 if finished {
                     break;
                 }
+                if let Some(p) = live.as_mut() {
+                    if let Ok(st) = statics_rx.try_recv() {
+                        p.statics = Some(st);
+                    }
+                    p.maybe_write(MonotonicClock.now_ns());
+                }
                 std::thread::sleep(std::time::Duration::from_millis(5));
             }
-            recorder.write_all(&dir, &comment)
+            recorder.finish()
         })
         .map_err(|e| RtError::IntervalLog {
             file: "driver-hlog thread".to_string(),
@@ -112,13 +177,53 @@ pub fn start(dir: Option<&Path>, comment: String) -> Result<(TimingSink, TimingW
     Ok((
         TimingSink {
             producer: Some(producer),
+            live: counters,
             dropped: 0,
         },
         TimingWriter {
             handle: Some(handle),
             done,
+            statics: Some(statics_tx),
         },
     ))
+}
+
+/// The periodic report's state on the writer thread.
+struct Periodic {
+    report: LiveReport,
+    counters: Arc<LiveCounters>,
+    statics: Option<LiveStatic>,
+    tick_latency: LatencyHistogram,
+    round_trip: LatencyHistogram,
+    next_ns: u64,
+}
+
+impl Periodic {
+    fn add(&mut self, s: &TickSample) {
+        if s.tick_latency_ns != NONE {
+            self.tick_latency.record_ns(s.tick_latency_ns);
+        }
+        if s.round_trip_ns != NONE {
+            self.round_trip.record_ns(s.round_trip_ns);
+        }
+    }
+
+    /// Writes a report once the interval passed (not before the loop started).
+    fn maybe_write(&mut self, now_ns: u64) {
+        let Some(st) = self.statics.as_ref() else {
+            return;
+        };
+        if self.next_ns == 0 {
+            self.next_ns = now_ns + self.report.every_ns;
+            return;
+        }
+        if now_ns < self.next_ns {
+            return;
+        }
+        self.next_ns = now_ns + self.report.every_ns;
+        let r = snapshot(&self.counters, &self.tick_latency, &self.round_trip, st);
+        (self.report.write)(&r);
+    }
 }
 
 impl Drop for TimingWriter {
@@ -129,6 +234,13 @@ impl Drop for TimingWriter {
 }
 
 impl TimingWriter {
+    /// Hands the periodic report what is known once the loop is set up (no-op without one).
+    pub fn begin_live(&self, st: LiveStatic) {
+        if let Some(tx) = self.statics.as_ref() {
+            let _ = tx.send(st);
+        }
+    }
+
     /// Tells the thread that no more ticks come and waits until it wrote the logs.
     pub fn finish(mut self, sink: TimingSink) -> Result<Vec<PathBuf>, RtError> {
         drop(sink);

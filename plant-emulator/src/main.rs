@@ -40,6 +40,10 @@ enum Command {
         /// Stop after this many ticks.
         #[arg(long)]
         max_ticks: Option<u64>,
+        /// Service mode (`armloop up`): the .hlog files rotate and plant-report.json is
+        /// rewritten periodically, as the scenario's [output] table says.
+        #[arg(long)]
+        service: bool,
         /// Fault injection: after this many ticks the encoders report NaN.
         #[arg(long, hide = true)]
         inject_nan_sensor_after: Option<u64>,
@@ -74,19 +78,38 @@ enum Command {
 /// The exit code of a plant that panicked (its hardware safe-stopped on the way out).
 const EXIT_PANICKED: u8 = 4;
 
-fn run(
+/// What `plant-emulator run` was asked.
+struct RunArgs {
     scenario: Option<PathBuf>,
     out: Option<PathBuf>,
     max_ticks: Option<u64>,
-    plan: InjectionPlan,
-) -> Result<(), PlantError> {
-    let (scenario, file) = match scenario {
-        Some(p) => (Scenario::load(&p)?, p.display().to_string()),
+    service: bool,
+}
+
+fn run(args: RunArgs, plan: InjectionPlan) -> Result<(), PlantError> {
+    let started = std::time::SystemTime::now();
+    let RunArgs {
+        scenario,
+        out,
+        max_ticks,
+        service,
+    } = args;
+    let (scenario, file, bytes) = match scenario {
+        Some(p) => (
+            Scenario::load(&p)?,
+            p.display().to_string(),
+            std::fs::read(&p).unwrap_or_default(),
+        ),
         None => (
             Scenario::builtin(scenarios::DEFAULT_SCENARIO)?,
             format!("builtin:{}", scenarios::DEFAULT_SCENARIO),
+            scenarios::builtin_scenario(scenarios::DEFAULT_SCENARIO)
+                .unwrap_or_default()
+                .as_bytes()
+                .to_vec(),
         ),
     };
+    let provenance = armloop_rt::Provenance::new(&bytes, started);
     // A bad plant table starts nothing: checked before the loop thread exists.
     plant_emulator::registry::validate(&scenario, &file)?;
     let stop = armloop_rt::install_termination_flag()?;
@@ -107,6 +130,8 @@ fn run(
         sensor_triggered: scenario.timing.trigger == scenarios::TriggerMode::Sensor,
         command_wait_ns: 0,
         hlog_dir: out.clone(),
+        hlog_rotation: scenario.output.rotation(service),
+        live_report: live_report(&scenario, out.as_deref(), service, &provenance),
     };
     // The plant is wrapped in the injector only when a fault is asked for, and only an
     // emulated backend takes one (finding 12).
@@ -139,20 +164,57 @@ fn run(
         arm_name: scenario.arm_name.clone(),
         period_us: scenario.timing.period_us,
         driver: report,
-        plant: PlantTruth::of(hw.as_ref()),
+        plant: Some(PlantTruth::of(hw.as_ref())),
+        provenance: Some(provenance),
     };
     if let Some(dir) = out {
-        let path = dir.join("plant-report.json");
-        let text = serde_json::to_string_pretty(&full).map_err(|e| PlantError::Output {
-            file: path.display().to_string(),
-            reason: e.to_string(),
-        })?;
-        std::fs::write(&path, text).map_err(|e| PlantError::Output {
+        let path = dir.join(REPORT);
+        armloop_rt::write_json_atomic(&path, &full).map_err(|e| PlantError::Output {
             file: path.display().to_string(),
             reason: e.to_string(),
         })?;
     }
     Ok(())
+}
+
+/// The plant's report file.
+const REPORT: &str = "plant-report.json";
+
+/// Service mode: `plant-report.json` rewritten every `[output] report_interval_s` while the
+/// loop runs (the driver's counters and timing; the plant's truth comes at exit).
+fn live_report(
+    scenario: &Scenario,
+    out: Option<&std::path::Path>,
+    service: bool,
+    provenance: &armloop_rt::Provenance,
+) -> Option<hw_driver::live_report::LiveReport> {
+    let every_ns = scenario.output.report_interval_ns(service)?;
+    let path = out?.join(REPORT);
+    let (name, arm, period_us) = (
+        scenario.name.clone(),
+        scenario.arm_name.clone(),
+        scenario.timing.period_us,
+    );
+    let provenance = provenance.clone();
+    let write = move |driver: &hw_driver::DriverReport| {
+        let report = PlantReport {
+            source: "plant".to_string(),
+            pid: std::process::id(),
+            scenario: name.clone(),
+            arm_name: arm.clone(),
+            period_us,
+            driver: driver.clone(),
+            plant: None,
+            provenance: Some(provenance.clone()),
+        };
+        if let Err(e) = armloop_rt::write_json_atomic(&path, &report) {
+            eprintln!("plant-emulator: warning: {e}");
+        }
+    };
+    Some(hw_driver::live_report::LiveReport {
+        every_ns,
+        write: std::sync::Arc::new(write),
+    })
 }
 
 /// `dxl-bus`: exit 0 after SIGINT/SIGTERM, 2 on bad input, 4 after a panic.
@@ -177,13 +239,17 @@ fn main() -> ExitCode {
             scenario,
             out,
             max_ticks,
+            service,
             inject_nan_sensor_after,
             inject_panic_after,
             inject_panic_in,
         } => run(
-            scenario,
-            out,
-            max_ticks,
+            RunArgs {
+                scenario,
+                out,
+                max_ticks,
+                service,
+            },
             InjectionPlan {
                 nan_sensor_after_reads: inject_nan_sensor_after,
                 panic_after_ticks: inject_panic_after,

@@ -43,5 +43,11 @@ pub struct PlantReport {
     pub arm_name: String,
     pub period_us: u64,
     pub driver: DriverReport,
-    pub plant: PlantTruth,
+    /// The plant's truth, read after the loop ended: absent from the periodic reports of
+    /// service mode (the plant lives on the loop thread until then).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub plant: Option<PlantTruth>,
+    /// Version, commit, scenario hash, start (README, "The run folder").
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub provenance: Option<armloop_rt::Provenance>,
 }

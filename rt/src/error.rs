@@ -20,4 +20,7 @@ pub enum RtError {
     /// An interval log (`.hlog`) could not be written or read.
     #[error("RtError::IntervalLog: {file}: {reason}")]
     IntervalLog { file: String, reason: String },
+    /// A run-folder output (a rotated stream, a report) could not be written.
+    #[error("RtError::Output: {file}: {reason}")]
+    Output { file: String, reason: String },
 }

@@ -131,7 +131,10 @@ mod tests {
 
     #[test]
     fn a_written_log_reads_back_with_the_same_counts_and_values() {
-        let mut r = IntervalRecorder::new(&["wakeup_latency"], 1_000_000_000).unwrap();
+        let dir = std::env::temp_dir().join(format!("armloop-hlog-read-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let out = crate::HlogOutput::unbounded(&dir, "test");
+        let mut r = IntervalRecorder::new(&["wakeup_latency"], 1_000_000_000, out).unwrap();
         // 2.5 s of samples at 1 kHz: 1000 + 1000 + 500 values, one 5 ms outlier.
         for k in 0..2_500u64 {
             let v = if k == 1_234 {
@@ -141,9 +144,7 @@ mod tests {
             };
             r.record(0, 7_000_000_000 + k * 1_000_000, v).unwrap();
         }
-        let dir = std::env::temp_dir().join(format!("armloop-hlog-read-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
-        let files = r.write_all(&dir, "test").unwrap();
+        let files = r.finish().unwrap();
         let data = read_hlog(&files[0]).unwrap();
         assert_eq!(data.tag.as_deref(), Some("wakeup_latency"));
         assert!(data.start_time_s.unwrap() > 1.6e9);

@@ -19,6 +19,7 @@ mod hardware_checks;
 mod hardware_config;
 mod law_config;
 mod law_table;
+mod output_config;
 mod plant_checks;
 mod plant_table;
 mod safety_config;
@@ -39,6 +40,9 @@ pub use hardware_config::{
     HardwareTable, ReplayConfig, DXL_BAUD_RATES, KNOWN_DXL_MODELS,
 };
 pub use law_config::{ActuatorConfig, DisturbanceConfig};
+pub use output_config::{
+    OutputConfig, DEFAULT_KEEP_FILES, SERVICE_REPORT_INTERVAL_S, SERVICE_ROTATE_MB,
+};
 pub use safety_config::{
     DeadlineConfig, HandleConfig, LimitsConfig, RetiredKey, DEFAULT_MAX_LATE_S,
     DEFAULT_SENSOR_STALE_S, MAX_DEADLINE_WINDOW_RELEASES, MAX_WATCH_TIME_S,

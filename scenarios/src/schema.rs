@@ -51,6 +51,10 @@ pub struct Scenario {
     /// `[hardware]`: the backend serving the channels (absent: the emulator).
     #[serde(default, skip_serializing_if = "HardwareBackend::is_emulator")]
     pub hardware: HardwareBackend,
+    /// `[output]`: rotation of the run folder's streams and the report interval (absent:
+    /// batch runs write one file each, service mode rotates with the defaults).
+    #[serde(default, skip_serializing_if = "crate::OutputConfig::is_default")]
+    pub output: crate::OutputConfig,
 }
 
 impl Scenario {

@@ -135,6 +135,7 @@ impl Scenario {
         crate::hardware_checks::validate_hardware_fit(self, file)?;
         self.safety
             .validate(file, self.timing.period_ns() as f64 * 1e-9)?;
+        self.output.validate(file)?;
         for (who, rt) in [
             ("rt.controller", &self.rt.controller),
             ("rt.plant", &self.rt.plant),

@@ -207,5 +207,6 @@ pub fn run_lockstep(
             sensor_stale_cycles: controller::cycle::watchdog_config(&scenario.safety, period_ns)
                 .sensor_stale_cycles,
         },
+        provenance: None,
     })
 }

@@ -169,6 +169,10 @@ pub struct Summary {
     /// The hardware driver and bus, when `hw-driver` served the arm (absent: the emulator).
     #[serde(default)]
     pub hardware: Option<HardwareSection>,
+    /// The controller's provenance (version, commit, scenario hash, start: README, "The run
+    /// folder"); absent from older summaries and offline runs.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub provenance: Option<armloop_rt::Provenance>,
 }
 
 /// One daemon of a HIL run.
@@ -244,6 +248,7 @@ pub fn build(
         },
         processes,
         hardware: None,
+        provenance: c.provenance.clone(),
     }
 }
 

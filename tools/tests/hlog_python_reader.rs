@@ -11,12 +11,14 @@ fn hdrhistogram_python_reads_our_interval_logs() {
     let python = require_python();
     let dir = std::env::temp_dir().join(format!("armloop-hlog-py-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
-    let mut rec = armloop_rt::IntervalRecorder::new(&["wakeup_latency"], 1_000_000_000).unwrap();
+    let out = armloop_rt::HlogOutput::unbounded(&dir, "python check");
+    let mut rec =
+        armloop_rt::IntervalRecorder::new(&["wakeup_latency"], 1_000_000_000, out).unwrap();
     for k in 0..3_500u64 {
         rec.record(0, 9_000_000_000 + k * 1_000_000, 20_000 + (k % 100) * 10)
             .unwrap();
     }
-    let files = rec.write_all(&dir, "python check").unwrap();
+    let files = rec.finish().unwrap();
     let script = concat!(env!("CARGO_MANIFEST_DIR"), "/scripts/verify_hlog.py");
     let out = Command::new(python)
         .arg(script)

@@ -14,7 +14,8 @@ fn folder(name: &str) -> PathBuf {
 fn a_small_run_folder_renders_a_table_and_two_plots() {
     let dir = folder("small");
     let figures = ["wakeup_latency", "execution", "round_trip"];
-    let mut rec = armloop_rt::IntervalRecorder::new(&figures, 1_000_000_000).unwrap();
+    let out = armloop_rt::HlogOutput::unbounded(&dir, "test");
+    let mut rec = armloop_rt::IntervalRecorder::new(&figures, 1_000_000_000, out).unwrap();
     let mut csv = String::from(controller::telemetry::CSV_HEADER);
     csv.push('\n');
     for k in 0..2_500u64 {
@@ -37,7 +38,7 @@ fn a_small_run_folder_renders_a_table_and_two_plots() {
         csv += &row.join(",");
         csv.push('\n');
     }
-    rec.write_all(&dir, "test").unwrap();
+    rec.finish().unwrap();
     std::fs::write(dir.join("telemetry.csv"), csv).unwrap();
 
     let r = tools::report::build(&dir).unwrap();

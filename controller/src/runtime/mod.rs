@@ -92,7 +92,7 @@ pub fn run_controller_with(
     let period_ns = scenario.timing.period_ns();
     let duration_s = run_duration_s(scenario, &cycle);
     let total_cycles = (duration_s * 1e9 / period_ns as f64).round() as u64;
-    let mut d = setup::set_up(scenario, &mut cycle, out, stop, inject)?;
+    let mut d = setup::set_up(scenario, &mut cycle, out, stop, inject, false)?;
     let end = guarded_loop(
         scenario,
         &mut d,
@@ -102,7 +102,7 @@ pub fn run_controller_with(
         inject,
         None,
     )?;
-    report(scenario, &cycle, d, &end, out, duration_s)
+    report(scenario, file, &cycle, d, &end, out, duration_s)
 }
 
 /// The real-time loop of a set-up daemon (batch or service mode), guarded: injected faults
@@ -159,6 +159,7 @@ fn brake_tail(d: &mut setup::Daemon, mut sequence: u64) -> u64 {
 /// report.
 fn report(
     scenario: &Scenario,
+    file: &str,
     cycle: &ControllerCycle,
     mut d: setup::Daemon,
     end: &run_loop::LoopEnd,
@@ -221,5 +222,65 @@ fn report(
             sensor_stale_cycles: crate::cycle::watchdog_config(&scenario.safety, period_ns)
                 .sensor_stale_cycles,
         },
+        provenance: Some(crate::report::provenance_of(file)),
     })
+}
+
+/// What the periodic report (service mode) knows before the loop starts: the fixed parts of
+/// the report, with every count 0 (the writer thread fills them in).
+fn live_static(
+    scenario: &Scenario,
+    file: &str,
+    cycle: &ControllerCycle,
+    d: &setup::Daemon,
+) -> crate::live_report::LiveStatic {
+    let period_ns = scenario.timing.period_ns();
+    let zero = crate::tracking::TrackingStats::default().summary();
+    let mut timing = d.timing.summary(0);
+    timing.trigger = scenario.timing.trigger.as_str().to_string();
+    let now = armloop_rt::alloc_guard::rt_alloc_stats();
+    crate::live_report::LiveStatic {
+        template: ControllerReport {
+            source: "controller".to_string(),
+            pid: std::process::id(),
+            scenario: scenario.name.clone(),
+            law: cycle.law_name().to_string(),
+            velocity_estimator: cycle.estimator_name(),
+            period_us: scenario.timing.period_us,
+            cycles: 0,
+            duration_s: 0.0,
+            end_reason: "running".to_string(),
+            tracking: zero,
+            timing,
+            ipc: IpcSummary {
+                sensor_frames: 0,
+                command_frames: 0,
+                sensor_frames_lost: 0,
+                command_frames_lost: 0,
+                invalid_frames: 0,
+                held_cycles: 0,
+                old_samples: 0,
+                telemetry_rows: 0,
+                telemetry_dropped: 0,
+            },
+            rt: RtSummary {
+                obtained: d.rt.clone(),
+                allocations_in_loop: 0,
+                pool_allocations_in_loop: 0,
+                pool_high_water: 0,
+                host: d.host.clone(),
+            },
+            safety: SafetySummary {
+                events: Vec::new(),
+                events_dropped: 0,
+                fault: None,
+                sensor_stale_cycles: crate::cycle::watchdog_config(&scenario.safety, period_ns)
+                    .sensor_stale_cycles,
+            },
+            provenance: Some(crate::report::provenance_of(file)),
+        },
+        budget_ns: scenario.timing.deadline_budget_ns(),
+        heap_before: now.heap,
+        pool_before: now.pool,
+    }
 }

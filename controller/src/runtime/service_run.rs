@@ -4,7 +4,7 @@
 //! boundaries. A latched fault does not end it: it stays braked until a `rearm`.
 
 use super::inject::FaultInjection;
-use super::{check_scenario, guarded_loop, report, setup};
+use super::{check_scenario, guarded_loop, live_static, report, setup};
 use crate::error::ControllerError;
 use crate::report::ControllerReport;
 use crate::service::{
@@ -14,6 +14,12 @@ use armloop_rt::{Clock, MonotonicClock, TerminationFlag};
 use scenarios::Scenario;
 use std::path::Path;
 use std::sync::Arc;
+
+/// The event log's name in the run folder: one JSON object a line per controller event
+/// (`t_ns`, `source`, `kind`, `reason`, `value`), as the service thread publishes it.
+pub const EVENT_LOG: &str = "events.jsonl";
+/// Bytes buffered before an event line is written (each line is flushed at once).
+const EVENT_LOG_BUFFER: usize = 8 * 1024;
 
 /// Runs the service-mode controller for `scenario` until `stop` is raised.
 pub fn run_controller_service(
@@ -31,6 +37,23 @@ pub fn run_controller_service(
     let (change_tx, change_rx) = rtrb::RingBuffer::new(CHANGE_RING);
     let (retired_tx, retired_rx) = rtrb::RingBuffer::new(RETIRED_RING);
     let (event_tx, event_rx) = rtrb::RingBuffer::new(EVENT_RING);
+    let event_log = match out {
+        Some(dir) => Some(
+            armloop_rt::RotatingFile::create(
+                dir,
+                EVENT_LOG,
+                b"",
+                scenario.output.rotation(true),
+                MonotonicClock.now_ns(),
+                EVENT_LOG_BUFFER,
+            )
+            .map_err(|e| ControllerError::Output {
+                file: dir.join(EVENT_LOG).display().to_string(),
+                reason: e.to_string(),
+            })?,
+        ),
+        None => None,
+    };
     // Spawned before the real-time set-up, so the thread stays SCHED_OTHER and unpinned.
     let server = spawn_server(
         &scenario.arm_name,
@@ -42,9 +65,10 @@ pub fn run_controller_service(
         stop,
         MonotonicClock.now_ns(),
         scenario.timing.period_ns(),
+        event_log,
     )?;
     let mut service = ServiceLoop::new(change_rx, retired_tx, event_tx, shared);
-    let mut d = match setup::set_up(scenario, &mut cycle, out, stop, inject) {
+    let mut d = match setup::set_up(scenario, &mut cycle, out, stop, inject, true) {
         Ok(d) => d,
         Err(e) => {
             stop.raise();
@@ -52,6 +76,7 @@ pub fn run_controller_service(
             return Err(e);
         }
     };
+    d.writer.begin_live(live_static(scenario, file, &cycle, &d));
     let ended = guarded_loop(
         scenario,
         &mut d,
@@ -65,5 +90,5 @@ pub fn run_controller_service(
     stop.raise();
     server.join();
     let end = ended?;
-    report(scenario, &cycle, d, &end, out, 0.0)
+    report(scenario, file, &cycle, d, &end, out, 0.0)
 }

@@ -79,13 +79,15 @@ pub(crate) fn output_error(out: Option<&Path>, e: impl ToString) -> ControllerEr
 }
 
 /// Sets the daemon up for `scenario` (its `cycle` already checked): fails if a channel cannot
-/// be opened or the plant sends nothing within the start timeout.
+/// be opened or the plant sends nothing within the start timeout. In `service` mode the
+/// telemetry and `.hlog` files rotate and the report is rewritten periodically (`[output]`).
 pub(crate) fn set_up(
     scenario: &Scenario,
     cycle: &mut ControllerCycle,
     out: Option<&Path>,
     stop: &TerminationFlag,
     inject: &FaultInjection,
+    service: bool,
 ) -> Result<Daemon, ControllerError> {
     let period_ns = scenario.timing.period_ns();
     let arm = &scenario.arm_name;
@@ -112,7 +114,12 @@ pub(crate) fn set_up(
     // Telemetry is lossy and optional: a refused publisher (a second recorder) is not fatal.
     let telemetry_pub = telemetry_service.publisher_builder().create().ok();
 
-    let (sink, writer) = telemetry::start(out).map_err(|e| output_error(out, e))?;
+    let (sink, writer) = telemetry::start_with(telemetry::WriterConfig {
+        dir: out.map(Path::to_path_buf),
+        rotation: scenario.output.rotation(service),
+        report_every_ns: scenario.output.report_interval_ns(service),
+    })
+    .map_err(|e| output_error(out, e))?;
     let timing = ControllerTiming::new(scenario.timing.deadline_budget_ns())?;
     let mut events = EventLog::with_capacity(4096);
     let mut clock = MonotonicClock;

@@ -67,6 +67,8 @@ struct Server {
     request_seq: u64,
     status_seq: u64,
     event_seq: u64,
+    /// `events.jsonl` in the run folder (None without one).
+    event_log: Option<armloop_rt::RotatingFile>,
 }
 
 /// Starts the service thread for `arm`. The ports are opened before this returns, so a
@@ -82,6 +84,7 @@ pub fn spawn_server(
     stop: &TerminationFlag,
     t0_ns: u64,
     period_ns: u64,
+    event_log: Option<armloop_rt::RotatingFile>,
 ) -> Result<ServerHandle, IpcError> {
     let (ready_tx, ready_rx) = std::sync::mpsc::channel::<Result<(), IpcError>>();
     let mut server = Server {
@@ -99,6 +102,7 @@ pub fn spawn_server(
         request_seq: 0,
         status_seq: 0,
         event_seq: 0,
+        event_log,
     };
     let thread = std::thread::Builder::new()
         .name("controller-service".to_string())
@@ -220,6 +224,29 @@ impl Server {
         f.header.sample_time_ns = t_ns;
         f.header.publish_time_ns = MonotonicClock.now_ns();
         let _ = events.send_copy(f);
+        self.log_event(&f, t_ns);
+    }
+
+    /// Appends the event to `events.jsonl`, one JSON object a line, as it is published.
+    fn log_event(&mut self, f: &EventFrame, t_ns: u64) {
+        let Some(log) = self.event_log.as_mut() else {
+            return;
+        };
+        let line = serde_json::json!({
+            "t_ns": t_ns,
+            "source": f.source.or_empty(),
+            "kind": f.kind.or_empty(),
+            "reason": f.reason.or_empty(),
+            "value": f.value,
+        });
+        let mut bytes = line.to_string().into_bytes();
+        bytes.push(b'\n');
+        let written = log
+            .write_record(&bytes, MonotonicClock.now_ns())
+            .and_then(|()| log.flush());
+        if let Err(e) = written {
+            eprintln!("controller: warning: {e}");
+        }
     }
 
     fn status_frame(&mut self, now: u64) -> StatusFrame {

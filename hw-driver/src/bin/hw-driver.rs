@@ -43,6 +43,10 @@ enum Command {
         /// Stop after this many ticks.
         #[arg(long)]
         max_ticks: Option<u64>,
+        /// Service mode (`armloop up`): the .hlog files rotate and the report is rewritten
+        /// periodically, as the scenario's [output] table says.
+        #[arg(long)]
+        service: bool,
     },
 }
 
@@ -58,12 +62,14 @@ fn main() -> ExitCode {
             port,
             read_only,
             max_ticks,
+            service,
         } => run(&RunArgs {
             scenario,
             out,
             port,
             read_only,
             max_ticks,
+            service,
         }),
     };
     ExitCode::from(code)

@@ -36,6 +36,9 @@ pub struct RunArgs {
     pub port: Option<String>,
     pub read_only: bool,
     pub max_ticks: Option<u64>,
+    /// Service mode (`armloop up`): the `.hlog` files rotate and the report is rewritten
+    /// periodically (the scenario's `[output]`).
+    pub service: bool,
 }
 
 /// Why `hw-driver` could not run (each one line).
@@ -87,6 +90,7 @@ pub fn run(args: &RunArgs) -> u8 {
 }
 
 fn serve(args: &RunArgs) -> Result<u8, DaemonError> {
+    started();
     let file = args.scenario.display().to_string();
     let scenario = Scenario::load(&args.scenario)?;
     let period_ns = scenario.timing.period_ns();
@@ -145,6 +149,7 @@ fn serve_dynamixel(
             let (ring, log) = round_trip_log::start(
                 dir,
                 format!("hw-driver bus round trip of arm {}", scenario.arm_name),
+                scenario.output.rotation(args.service),
             )?;
             backend.record_round_trips(ring);
             Some(log)
@@ -162,11 +167,7 @@ fn serve_dynamixel(
         None
     };
     let dcfg = driver_config(scenario, "hw-driver-dynamixel", args.max_ticks);
-    let opts = DriverOptions {
-        sensor_triggered: scenario.timing.trigger == scenarios::TriggerMode::Sensor,
-        command_wait_ns: 0,
-        hlog_dir: args.out.clone(),
-    };
+    let opts = driver_options(args, scenario, "dynamixel");
     let served = run_driver_with(&mut backend, &dcfg, &stop, &opts);
     let start_fault = backend.fault().map(|f| f.to_string());
     let ended = ended(served, start_fault, "every servo's torque is off")?;
@@ -178,6 +179,66 @@ fn serve_dynamixel(
     let fault = backend.fault().map(|f| f.to_string());
     let bus = BusReport::of(&backend, latency_timer);
     finish(args, scenario, "dynamixel", ended, fault, Some(bus))
+}
+
+/// The loop's options: the trigger, the `.hlog` folder and rotation, and in service mode the
+/// periodic `hw-driver-report.json` (the driver's counters and timing while it runs; the bus's
+/// own report and the events come at exit).
+fn driver_options(args: &RunArgs, scenario: &Scenario, backend: &str) -> DriverOptions {
+    let every_ns = scenario.output.report_interval_ns(args.service);
+    let live = match (args.out.as_ref(), every_ns) {
+        (Some(dir), Some(every_ns)) => {
+            let (dir, backend) = (dir.clone(), backend.to_string());
+            let (name, arm, period_us) = (
+                scenario.name.clone(),
+                scenario.arm_name.clone(),
+                scenario.timing.period_us,
+            );
+            let provenance = provenance(args);
+            let write = move |driver: &crate::DriverReport| {
+                let report = HwDriverReport {
+                    source: "hw-driver".to_string(),
+                    pid: std::process::id(),
+                    scenario: name.clone(),
+                    arm_name: arm.clone(),
+                    period_us,
+                    backend: backend.clone(),
+                    driver: driver.clone(),
+                    bus: None,
+                    fault: None,
+                    provenance: Some(provenance.clone()),
+                };
+                let path = dir.join("hw-driver-report.json");
+                if let Err(e) = armloop_rt::write_json_atomic(&path, &report) {
+                    eprintln!("hw-driver: warning: {e}");
+                }
+            };
+            Some(crate::live_report::LiveReport {
+                every_ns,
+                write: std::sync::Arc::new(write),
+            })
+        }
+        _ => None,
+    };
+    DriverOptions {
+        sensor_triggered: scenario.timing.trigger == scenarios::TriggerMode::Sensor,
+        command_wait_ns: 0,
+        hlog_dir: args.out.clone(),
+        hlog_rotation: scenario.output.rotation(args.service),
+        live_report: live,
+    }
+}
+
+/// This process's provenance: the scenario file's bytes as read now, the start time.
+fn provenance(args: &RunArgs) -> armloop_rt::Provenance {
+    let bytes = std::fs::read(&args.scenario).unwrap_or_default();
+    armloop_rt::Provenance::new(&bytes, started())
+}
+
+/// When this process started (the first call's time; `serve` calls it first).
+fn started() -> std::time::SystemTime {
+    static STARTED: std::sync::OnceLock<std::time::SystemTime> = std::sync::OnceLock::new();
+    *STARTED.get_or_init(std::time::SystemTime::now)
 }
 
 /// How the loop ended: its report (None if nothing started) and the exit code.
@@ -234,6 +295,7 @@ fn finish(
             driver,
             bus,
             fault,
+            provenance: Some(provenance(args)),
         };
         write_report(dir, &report)?;
     }
@@ -255,11 +317,7 @@ fn serve_replay(
     let stop = armloop_rt::install_termination_flag()?;
     armloop_rt::install_panic_guard("hw-driver", &stop);
     let dcfg = driver_config(scenario, "hw-driver-replay", args.max_ticks);
-    let opts = DriverOptions {
-        sensor_triggered: scenario.timing.trigger == scenarios::TriggerMode::Sensor,
-        command_wait_ns: 0,
-        hlog_dir: args.out.clone(),
-    };
+    let opts = driver_options(args, scenario, "replay");
     let served = run_driver_with(&mut backend, &dcfg, &stop, &opts);
     let ended = ended(served, None, "nothing is applied by a replay")?;
     finish(args, scenario, "replay", ended, None, None)
@@ -293,6 +351,5 @@ fn write_report(dir: &Path, report: &HwDriverReport) -> Result<(), DaemonError> 
         file: path.display().to_string(),
         reason: e,
     };
-    let text = serde_json::to_string_pretty(report).map_err(|e| out(e.to_string()))?;
-    std::fs::write(&path, text).map_err(|e| out(e.to_string()))
+    armloop_rt::write_json_atomic(&path, report).map_err(|e| out(e.to_string()))
 }

@@ -3,7 +3,7 @@
 //! them into per-second interval histograms with the same `.hlog` writer as the other figures
 //! and writes the file into the run folder when the run ends.
 
-use armloop_rt::{IntervalRecorder, RtError, DEFAULT_INTERVAL_NS};
+use armloop_rt::{HlogOutput, IntervalRecorder, RotationPolicy, RtError, DEFAULT_INTERVAL_NS};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
@@ -25,10 +25,15 @@ pub struct RoundTripLog {
 pub fn start(
     dir: &Path,
     comment: String,
+    rotation: RotationPolicy,
 ) -> Result<(rtrb::Producer<(u64, u64)>, RoundTripLog), RtError> {
     let (producer, mut consumer) = rtrb::RingBuffer::<(u64, u64)>::new(RING);
-    let mut recorder = IntervalRecorder::new(&[FIGURE], DEFAULT_INTERVAL_NS)?;
-    let dir = dir.to_path_buf();
+    let output = HlogOutput {
+        dir: dir.to_path_buf(),
+        comment,
+        rotation,
+    };
+    let mut recorder = IntervalRecorder::new(&[FIGURE], DEFAULT_INTERVAL_NS, output)?;
     let done = Arc::new(AtomicBool::new(false));
     let done_w = Arc::clone(&done);
     let handle = std::thread::Builder::new()
@@ -44,7 +49,7 @@ pub fn start(
                 }
                 std::thread::sleep(std::time::Duration::from_millis(5));
             }
-            recorder.write_all(&dir, &comment)
+            recorder.finish()
         })
         .map_err(|e| RtError::IntervalLog {
             file: "bus-hlog thread".to_string(),

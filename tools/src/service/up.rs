@@ -52,9 +52,12 @@ pub fn up(scenario: Option<PathBuf>, out: Option<PathBuf>) -> Result<Up, ToolErr
     let (plant, plant_args): (&'static str, Vec<&str>) = match plan.driver {
         Driver::PlantEmulator => (
             "plant-emulator",
-            vec!["run", "--scenario", &sc, "--out", &d],
+            vec!["run", "--service", "--scenario", &sc, "--out", &d],
         ),
-        Driver::HwDriver(_) => ("hw-driver", vec!["run", "--scenario", &sc, "--out", &d]),
+        Driver::HwDriver(_) => (
+            "hw-driver",
+            vec!["run", "--service", "--scenario", &sc, "--out", &d],
+        ),
     };
     let controller_args = ["--service", "--scenario", &sc, "--out", &d];
     // As `armloop run`: the emulator brakes physically until the first command, so it starts
