@@ -9,8 +9,9 @@ use armloop_rt::RotationPolicy;
 use serde::{Deserialize, Serialize};
 
 /// Service mode's file size at which a stream rolls over (MB = 10^6 bytes).
-/// ASSUMPTION: 32 MB x 8 files bounds telemetry.csv at 256 MB, about 20 min at 1 kHz
-/// (about 210 bytes a row), and each file still opens in a spreadsheet.
+/// ASSUMPTION: 32 MB x 8 files bounds telemetry.csv at 256 MB, about 14 min at 1 kHz
+/// (about 300 bytes a tracking row, README "The run folder"), and each file still opens in a
+/// spreadsheet.
 pub const SERVICE_ROTATE_MB: f64 = 32.0;
 /// Files kept per stream, the open one included (service mode, and batch runs that rotate).
 pub const DEFAULT_KEEP_FILES: u32 = 8;
