@@ -10,6 +10,7 @@ pub mod daemons;
 pub mod doctor;
 pub mod error;
 pub mod launcher;
+pub mod monitor;
 pub mod pingpong;
 pub mod plot;
 pub mod report;

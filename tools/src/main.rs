@@ -155,6 +155,17 @@ enum Command {
         #[arg(long)]
         law: Option<String>,
     },
+    /// The live monitor of one arm or of every live arm (terminal UI; README, Live monitor).
+    Monitor {
+        /// The arm's name (default: every live arm, Tab to switch).
+        arm: Option<String>,
+        /// Print one JSON snapshot (a second of telemetry) and exit; needs --json.
+        #[arg(long, requires = "json")]
+        once: bool,
+        /// With --once: the snapshot as JSON (the only form).
+        #[arg(long, requires = "once")]
+        json: bool,
+    },
     #[command(name = "chaos", hide = true)]
     Chaos {
         /// Trials.
@@ -219,6 +230,7 @@ fn main() -> ExitCode {
             trajectory,
             law,
         } => tools::service::ctl::command(&arm, &request, trajectory.as_deref(), law.as_deref()),
+        Command::Monitor { arm, once, .. } => tools::monitor::command(arm.as_deref(), once),
         Command::Chaos { runs, seed, out } => {
             tools::chaos::command(&tools::chaos::ChaosRequest { runs, seed, out })
         }
