@@ -19,12 +19,8 @@ fn snapshot(arm: &str) -> serde_json::Value {
         "armloop monitor --once --json failed: {}",
         String::from_utf8_lossy(&out.stderr)
     );
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap_or_else(|e| {
-        panic!(
-            "not JSON ({e}): {}",
-            String::from_utf8_lossy(&out.stdout)
-        )
-    });
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout)
+        .unwrap_or_else(|e| panic!("not JSON ({e}): {}", String::from_utf8_lossy(&out.stdout)));
     let arms = v["arms"].as_array().expect("`arms` is an array");
     assert_eq!(arms.len(), 1, "{v}");
     arms[0].clone()

@@ -1,7 +1,7 @@
 //! Issue 13's live monitor in a real terminal: `armloop monitor arm0` runs in a pseudo-terminal
 //! (40 × 140, TERM=xterm-256color) against a service-mode arm; the test reads the screen
 //! through a terminal emulator, checks the state and the law against the arm's own status
-//! frame and the shown q1 against a telemetry frame it reads itself, presses `s` and sees the
+//! frame and the shown q1 and q2 against a telemetry frame it reads itself, presses `s` and sees the
 //! **plant** brake (the drive-state bits of its sensor frames), then `q`: the monitor exits 0
 //! with the terminal restored (alternate screen left, raw mode off).
 
@@ -26,14 +26,16 @@ fn monitor_in_a_pty_shows_the_arm_and_its_stop_key_brakes_the_plant() {
     obs.wait_state("running");
 
     let mut mon = PtyMonitor::spawn(&[ARM]);
-    let shown = mon.wait_for("state running", |rows| {
+    mon.wait_for("state running", |rows| {
         (word_after(rows, "state ")? == "running").then_some(())
     });
-    let _ = shown;
     let status = obs.status_now();
     let law = status.law.or_empty().to_string();
     let shown_law = mon.wait_for("the law", |rows| word_after(rows, "law "));
-    assert_eq!(shown_law, law, "the monitor shows another law than the status frame");
+    assert_eq!(
+        shown_law, law,
+        "the monitor shows another law than the status frame"
+    );
 
     // At rest under the hold law, q1 on the screen must be the telemetry's q1.
     ctl(&["hold"]);
@@ -42,23 +44,29 @@ fn monitor_in_a_pty_shows_the_arm_and_its_stop_key_brakes_the_plant() {
         (word_after(rows, "state ")? == "holding").then_some(())
     });
     let start = Instant::now();
-    let (shown_q1, telemetry_q1) = loop {
-        let t = obs.telemetry_now().q[0];
+    let (shown, telemetry) = loop {
+        let t = obs.telemetry_now().q;
         let shown = numbers_after(&mon.rows(), "q     [rad]");
-        if let Some(&s) = shown.first() {
-            if (s - t).abs() <= Q_TOLERANCE_RAD {
-                break (s, t);
-            }
+        if shown.len() >= 2
+            && (shown[0] - t[0]).abs() <= Q_TOLERANCE_RAD
+            && (shown[1] - t[1]).abs() <= Q_TOLERANCE_RAD
+        {
+            break (shown, t);
         }
         assert!(
             start.elapsed() < TIMEOUT,
-            "the shown q1 {shown:?} never matched the telemetry's {t:.4} rad within \
+            "the shown q {shown:?} never matched the telemetry's {t:.4?} rad within \
              {Q_TOLERANCE_RAD} rad; screen:\n{}",
             mon.rows().join("\n")
         );
         std::thread::sleep(std::time::Duration::from_millis(50));
     };
-    eprintln!("q1 shown {shown_q1:.4} rad, telemetry {telemetry_q1:.4} rad");
+    // Not a comparison of zeros: the default ellipse needs the elbow bent (q2 ≈ 0.5 rad).
+    assert!(telemetry[1].abs() > 0.1, "q2 {:.4} rad", telemetry[1]);
+    eprintln!(
+        "q shown {shown:?} rad, telemetry {telemetry:.4?} rad; screen:\n{}",
+        mon.rows().join("\n")
+    );
 
     // The plant runs before the stop key...
     let f = obs.sensor_now();
@@ -90,7 +98,10 @@ fn monitor_in_a_pty_shows_the_arm_and_its_stop_key_brakes_the_plant() {
         (word_after(rows, "state ")? == "faulted").then_some(())
     });
 
-    assert!(mon.on_alternate_screen(), "the monitor drew on the main screen");
+    assert!(
+        mon.on_alternate_screen(),
+        "the monitor drew on the main screen"
+    );
     mon.press("q");
     assert_eq!(mon.wait_exit(), 0, "the monitor did not exit 0 on q");
     // Give the reader thread the monitor's last bytes: wait until it saw the alternate screen
@@ -100,9 +111,7 @@ fn monitor_in_a_pty_shows_the_arm_and_its_stop_key_brakes_the_plant() {
         assert!(
             start.elapsed() < TIMEOUT,
             "the monitor left the alternate screen on (raw bytes end {:?})",
-            String::from_utf8_lossy(
-                &mon.output()[mon.output().len().saturating_sub(200)..]
-            )
+            String::from_utf8_lossy(&mon.output()[mon.output().len().saturating_sub(200)..])
         );
         std::thread::sleep(std::time::Duration::from_millis(20));
     }

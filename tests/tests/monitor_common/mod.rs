@@ -104,7 +104,11 @@ macro_rules! newest_after_now {
                 }
                 break f;
             }
-            assert!(start.elapsed() < TIMEOUT, "no {} frame within {TIMEOUT:?}", $what);
+            assert!(
+                start.elapsed() < TIMEOUT,
+                "no {} frame within {TIMEOUT:?}",
+                $what
+            );
             std::thread::sleep(Duration::from_millis(1));
         }
     }};
@@ -187,7 +191,11 @@ pub struct PtyMonitor {
 }
 
 fn check(rc: libc::c_int, what: &str) {
-    assert!(rc >= 0, "{what} failed: {}", std::io::Error::last_os_error());
+    assert!(
+        rc >= 0,
+        "{what} failed: {}",
+        std::io::Error::last_os_error()
+    );
 }
 
 impl PtyMonitor {

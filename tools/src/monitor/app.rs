@@ -21,7 +21,10 @@ pub enum Key {
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub enum Action {
     /// Send control request `kind` to `arm`.
-    Send { arm: String, kind: &'static str },
+    Send {
+        arm: String,
+        kind: &'static str,
+    },
     Quit,
 }
 

@@ -91,7 +91,11 @@ impl ArmView {
         if self.path.back().is_some_and(|p| f.t_s < p.t_s) {
             self.path.clear();
         }
-        if self.path.back().is_none_or(|p| f.t_s - p.t_s >= PATH_STEP_S) {
+        if self
+            .path
+            .back()
+            .is_none_or(|p| f.t_s - p.t_s >= PATH_STEP_S)
+        {
             self.path.push_back(PathPoint {
                 t_s: f.t_s,
                 x: f.x,
@@ -151,7 +155,7 @@ impl ArmView {
         self.path
             .iter()
             .map(|p| (p.x_ref[0] - p.x[0]).hypot(p.x_ref[1] - p.x[1]))
-            .fold(None, |m, e| Some(m.map_or(e, |m: f64| m.max(e))))
+            .reduce(f64::max)
     }
 
     /// Seconds of telemetry (by release time) received so far.

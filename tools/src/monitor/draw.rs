@@ -66,7 +66,7 @@ pub fn draw(frame: &mut Frame, app: &mut App) {
         Layout::horizontal([Constraint::Percentage(55), Constraint::Percentage(45)]).areas(middle);
     let [latency, events] =
         Layout::vertical([Constraint::Length(8), Constraint::Min(3)]).areas(left);
-    frame.render_widget(latency_panel(view), latency);
+    draw_latency(frame, view, latency);
     frame.render_widget(events_panel(view, events), events);
     draw_path(frame, view, plot);
 }
@@ -147,7 +147,23 @@ fn joints_panel(v: &ArmView) -> Paragraph<'static> {
     Paragraph::new(lines).block(Block::bordered().title(" joints and tip "))
 }
 
-fn latency_panel(v: &mut ArmView) -> Table<'static> {
+fn draw_latency(frame: &mut Frame, v: &mut ArmView, area: Rect) {
+    let block = Block::bordered().title(" latency (from telemetry) ");
+    let inner = block.inner(area);
+    frame.render_widget(block, area);
+    let [table, counts] =
+        Layout::vertical([Constraint::Min(1), Constraint::Length(1)]).areas(inner);
+    frame.render_widget(latency_table(v), table);
+    frame.render_widget(
+        Paragraph::new(format!(
+            "telemetry seen {}  missed {}  skipped releases {}",
+            v.gaps.seen, v.gaps.missed, v.gaps.skipped
+        )),
+        counts,
+    );
+}
+
+fn latency_table(v: &mut ArmView) -> Table<'static> {
     let row = |name: &str, p: super::window::Percentiles| {
         Row::new(vec![
             name.to_string(),
@@ -163,10 +179,6 @@ fn latency_panel(v: &mut ArmView) -> Table<'static> {
         row("wake-up, since start", v.wakeup.since_start()),
         row("execution, last 1 s", v.execution.last_second()),
         row("execution, since start", v.execution.since_start()),
-        Row::new(vec![format!(
-            "telemetry seen {}  missed {}  skipped releases {}",
-            v.gaps.seen, v.gaps.missed, v.gaps.skipped
-        )]),
     ];
     Table::new(
         rows,
@@ -183,7 +195,6 @@ fn latency_panel(v: &mut ArmView) -> Table<'static> {
         Row::new(vec!["latency [µs]", "p50", "p99", "p99.9", "max", "n"])
             .style(Style::default().add_modifier(Modifier::BOLD)),
     )
-    .block(Block::bordered().title(" latency (from telemetry) "))
 }
 
 fn events_panel(v: &ArmView, area: Rect) -> Paragraph<'static> {

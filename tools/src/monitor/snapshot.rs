@@ -139,9 +139,7 @@ pub fn collect(arm: Option<&str>) -> Result<Snapshot, MonitorError> {
             .all(|(_, v)| v.telemetry_span_s() >= COLLECT_S && v.status.is_some());
         // A batch-mode controller publishes no status: it is reported without one.
         let enough_without_status = start.elapsed() > FIRST_FRAME_WAIT
-            && feeds
-                .iter()
-                .all(|(_, v)| v.telemetry_span_s() >= COLLECT_S);
+            && feeds.iter().all(|(_, v)| v.telemetry_span_s() >= COLLECT_S);
         if done || enough_without_status || start.elapsed() > COLLECT_WAIT {
             break;
         }
@@ -172,7 +170,8 @@ pub fn collect(arm: Option<&str>) -> Result<Snapshot, MonitorError> {
 
 /// `--once --json`: prints the snapshot; exit 1 with one line on stderr if it cannot.
 pub fn command(arm: Option<&str>) -> std::process::ExitCode {
-    match collect(arm).and_then(|s| Ok(serde_json::to_string_pretty(&s)?)) {
+    let text = collect(arm).and_then(|s| serde_json::to_string_pretty(&s).map_err(Into::into));
+    match text {
         Ok(text) => {
             println!("{text}");
             std::process::ExitCode::SUCCESS
