@@ -35,6 +35,9 @@ fn a_sigstopped_monitor_changes_nothing_in_the_loop() {
     let start = Instant::now();
     let mut samples = 0;
     while start.elapsed() < STOPPED {
+        // The test's own telemetry subscriber keeps up (200 frames per status frame, 256
+        // queued), so only the stopped monitor's queue overflows.
+        while let Ok(Some(_)) = obs.telemetry.receive() {}
         let s = obs.status_now();
         samples += 1;
         let state = ipc_types::ServiceState::from_raw(s.state).map(|s| s.as_str());
