@@ -11,6 +11,7 @@ pub mod doctor;
 pub mod error;
 pub mod iox2_config;
 pub mod launcher;
+pub mod monitor;
 pub mod pingpong;
 pub mod plot;
 pub mod report;

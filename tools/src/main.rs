@@ -222,6 +222,17 @@ enum Command {
         #[arg(long, default_value_t = tools::soak::DISK_LIMIT_MIB)]
         disk_limit_mib: u64,
     },
+    /// The live monitor of one arm or of every live arm (terminal UI; README, Live monitor).
+    Monitor {
+        /// The arm's name (default: every live arm, Tab to switch).
+        arm: Option<String>,
+        /// Print one JSON snapshot (a second of telemetry) and exit; needs --json.
+        #[arg(long, requires = "json")]
+        once: bool,
+        /// With --once: the snapshot as JSON (the only form).
+        #[arg(long, requires = "once")]
+        json: bool,
+    },
     #[command(name = "chaos", hide = true)]
     Chaos {
         /// Trials.
@@ -337,6 +348,7 @@ fn main() -> ExitCode {
             sample_s: sample,
             disk_limit_bytes: disk_limit_mib << 20,
         }),
+        Command::Monitor { arm, once, .. } => tools::monitor::command(arm.as_deref(), once),
         Command::Chaos { runs, seed, out } => {
             tools::chaos::command(&tools::chaos::ChaosRequest { runs, seed, out })
         }
