@@ -203,7 +203,11 @@ mod tests {
         assert!((v.tracking_error_m().unwrap() - 0.005).abs() < 1e-9);
         assert!((v.wakeup.last_second().p50 - 30.0).abs() < 0.5);
         // From frame 1 (1 ms) to frame 4999 (frame 5000 was lost).
-        assert!((v.telemetry_span_s() - 4.998).abs() < 1e-6, "{}", v.telemetry_span_s());
+        assert!(
+            (v.telemetry_span_s() - 4.998).abs() < 1e-6,
+            "{}",
+            v.telemetry_span_s()
+        );
     }
 
     #[test]
