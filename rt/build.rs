@@ -12,17 +12,28 @@ fn git(args: &[&str]) -> Option<String> {
     Some(String::from_utf8_lossy(&out.stdout).trim().to_string())
 }
 
+/// `git diff --quiet HEAD` exits 1 when tracked files differ from HEAD. Unlike `git status`,
+/// it never writes the index: a build script that rewrote `.git/index` would change what it
+/// watches and make every later cargo invocation (each integration test process runs one)
+/// rebuild the whole workspace.
+fn tracked_changes() -> bool {
+    Command::new("git")
+        .args(["diff", "--quiet", "HEAD", "--"])
+        .status()
+        .is_ok_and(|s| s.code() == Some(1))
+}
+
 fn main() {
     let commit = git(&["rev-parse", "HEAD"]).unwrap_or_else(|| "unknown".to_string());
-    // `git status` lists tracked changes; untracked files do not make a build dirty.
-    let dirty = commit != "unknown"
-        && git(&["status", "--porcelain", "--untracked-files=no"]).is_some_and(|s| !s.is_empty());
+    // Untracked files do not make a build dirty. The flag is as of the last time HEAD moved
+    // (or build.rs changed): editing a file does not rerun this script, so that an edit does
+    // not rebuild everything below `rt`.
+    let dirty = commit != "unknown" && tracked_changes();
     println!("cargo:rustc-env=ARMLOOP_GIT_COMMIT={commit}");
     println!("cargo:rustc-env=ARMLOOP_GIT_DIRTY={}", u8::from(dirty));
-    // Build again when HEAD moves (a commit, a checkout) or the index changes.
+    // Build again when HEAD moves (a commit, a checkout); not on index changes.
     if let Some(dir) = git(&["rev-parse", "--absolute-git-dir"]) {
         println!("cargo:rerun-if-changed={dir}/HEAD");
-        println!("cargo:rerun-if-changed={dir}/index");
         if let (Some(common), Some(head)) = (
             git(&["rev-parse", "--path-format=absolute", "--git-common-dir"]),
             git(&["symbolic-ref", "-q", "HEAD"]),
