@@ -49,6 +49,10 @@ pub struct RtSummary {
 pub struct SafetySummary {
     pub events: Vec<EventRecord>,
     pub events_dropped: u64,
+    /// Service mode: the oldest events, already published and written to `events.jsonl`, that
+    /// the in-memory log forgot to keep recording (not in `events`).
+    #[serde(default)]
+    pub events_forgotten: u64,
     /// The latched fault, if the run ended on one.
     pub fault: Option<String>,
     /// Cycles without a new sensor frame that latch `sensor_stale` in this run (the

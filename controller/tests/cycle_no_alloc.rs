@@ -218,3 +218,71 @@ fn a_start_and_a_hold_picked_up_by_the_service_loop_allocate_nothing() {
         "the parked law, the approach and the trajectory"
     );
 }
+
+/// Service mode runs for days on a log allocated once: events past the log's capacity keep
+/// reaching the event ring (the publisher and events.jsonl), in order, none lost, and the
+/// forgetting that makes room allocates nothing. (Before, a full log stopped forwarding.)
+#[test]
+fn events_past_the_log_capacity_are_still_forwarded_without_allocating() {
+    use armloop_rt::{DriveEvent, Event, EventSource};
+    use controller::service::{ServiceLoop, Shared};
+    use std::sync::Arc;
+
+    let s = Scenario::builtin(scenarios::DEFAULT_SCENARIO).unwrap();
+    let mut cycle = ControllerCycle::from_scenario(&s).unwrap();
+    cycle.park();
+    let shared = Arc::new(Shared::default());
+    let (_change_tx, change_rx) = rtrb::RingBuffer::new(controller::service::CHANGE_RING);
+    let (retired_tx, _retired_rx) = rtrb::RingBuffer::new(controller::service::RETIRED_RING);
+    let (event_tx, mut event_rx) = rtrb::RingBuffer::new(controller::service::EVENT_RING);
+    let mut service = ServiceLoop::new(change_rx, retired_tx, event_tx, shared);
+    const CAPACITY: usize = 16;
+    const EVENTS: u64 = 1_000;
+    let mut events = EventLog::with_capacity(CAPACITY);
+    let period_ns = s.timing.period_ns();
+    let mut frame = SensorFrame::zeroed();
+    frame.q = s.plant.initial_q;
+    let mut received = Vec::with_capacity(EVENTS as usize + 64);
+    let mut alloc_in_loop = 0;
+    for k in 1..=EVENTS {
+        frame.header.sequence = k;
+        frame.header.sample_time_ns = k * period_ns;
+        let now = k * period_ns + 1_000;
+        let before = allocations();
+        let out = cycle.step(k as f64 * 1e-3, now, Some(&frame), &mut events);
+        events.push(Event {
+            t_ns: 1_000_000 + k,
+            source: EventSource::Driver,
+            kind: DriveEvent::CommandStale.into(),
+            reason: "test",
+            value: 0.0,
+        });
+        service.after_cycle(
+            &mut cycle,
+            &out,
+            Some(&frame),
+            false,
+            0,
+            true,
+            now,
+            k,
+            &mut events,
+        );
+        alloc_in_loop += allocations() - before;
+        // The service thread drains the ring (it may lag: every 10th cycle here).
+        if k % 10 == 0 {
+            while let Ok(e) = event_rx.pop() {
+                received.push(e.t_ns);
+            }
+        }
+    }
+    while let Ok(e) = event_rx.pop() {
+        received.push(e.t_ns);
+    }
+    let ours: Vec<u64> = received.into_iter().filter(|t| *t > 1_000_000).collect();
+    let expected: Vec<u64> = (1..=EVENTS).map(|k| 1_000_000 + k).collect();
+    assert_eq!(ours, expected, "events were lost or reordered");
+    assert_eq!(events.dropped(), 0, "the log overflowed");
+    assert!(events.forgotten() > 0 && events.events().len() <= CAPACITY);
+    assert_eq!(alloc_in_loop, 0, "forwarding and forgetting allocated");
+}

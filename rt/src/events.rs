@@ -46,10 +46,14 @@ impl Event {
 }
 
 /// A bounded event log allocated once; events beyond its capacity are counted, not stored.
+/// A daemon that forwards its events elsewhere (service mode publishes each one and writes it
+/// to `events.jsonl`) forgets the oldest forwarded ones ([`EventLog::forget_oldest`]) to keep
+/// recording for as long as it runs.
 #[derive(Debug, Clone)]
 pub struct EventLog {
     events: Vec<Event>,
     dropped: u64,
+    forgotten: u64,
 }
 
 impl EventLog {
@@ -58,6 +62,7 @@ impl EventLog {
         Self {
             events: Vec::with_capacity(capacity),
             dropped: 0,
+            forgotten: 0,
         }
     }
 
@@ -78,6 +83,24 @@ impl EventLog {
     /// Events that did not fit.
     pub fn dropped(&self) -> u64 {
         self.dropped
+    }
+
+    /// How many events the log holds at most.
+    pub fn capacity(&self) -> usize {
+        self.events.capacity()
+    }
+
+    /// Forgets the oldest `n` events (at most all), without allocating: the rest move to the
+    /// front of the same buffer. Only for events already forwarded elsewhere.
+    pub fn forget_oldest(&mut self, n: usize) {
+        let n = n.min(self.events.len());
+        self.events.drain(..n);
+        self.forgotten += n as u64;
+    }
+
+    /// Events recorded, forwarded and then forgotten ([`EventLog::forget_oldest`]).
+    pub fn forgotten(&self) -> u64 {
+        self.forgotten
     }
 
     /// All events in report form.
@@ -106,5 +129,30 @@ mod tests {
         assert_eq!(log.events().len(), 2);
         assert_eq!(log.dropped(), 3);
         assert_eq!(log.records()[0].reason, "no command (3)");
+    }
+
+    #[test]
+    fn forgetting_the_oldest_makes_room_in_the_same_buffer() {
+        let mut log = EventLog::with_capacity(4);
+        let at = |t_ns| Event {
+            t_ns,
+            source: EventSource::Driver,
+            kind: crate::fault::DriveEvent::CommandStale.into(),
+            reason: "no command",
+            value: 0.0,
+        };
+        for t in 0..4 {
+            log.push(at(t));
+        }
+        let buffer = log.events().as_ptr();
+        log.forget_oldest(3);
+        log.push(at(4));
+        log.push(at(5));
+        let times: Vec<u64> = log.events().iter().map(|e| e.t_ns).collect();
+        assert_eq!(times, [3, 4, 5]);
+        assert_eq!((log.dropped(), log.forgotten()), (0, 3));
+        assert_eq!(log.events().as_ptr(), buffer, "the buffer was reallocated");
+        log.forget_oldest(10);
+        assert_eq!((log.events().len(), log.forgotten()), (0, 6));
     }
 }

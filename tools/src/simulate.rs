@@ -203,6 +203,7 @@ pub fn run_lockstep(
         safety: SafetySummary {
             events: all_events,
             events_dropped: events.dropped() + plant_events_dropped,
+            events_forgotten: 0,
             fault: cycle.fault().map(str::to_string),
             sensor_stale_cycles: controller::cycle::watchdog_config(&scenario.safety, period_ns)
                 .sensor_stale_cycles,

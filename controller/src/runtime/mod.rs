@@ -232,6 +232,7 @@ fn report(
         safety: SafetySummary {
             events: d.events.records(),
             events_dropped: d.events.dropped(),
+            events_forgotten: d.events.forgotten(),
             fault: cycle.fault().map(str::to_string),
             sensor_stale_cycles: crate::cycle::watchdog_config(&scenario.safety, period_ns)
                 .sensor_stale_cycles,
@@ -287,6 +288,7 @@ fn live_static(
             safety: SafetySummary {
                 events: Vec::new(),
                 events_dropped: 0,
+                events_forgotten: 0,
                 fault: None,
                 sensor_stale_cycles: crate::cycle::watchdog_config(&scenario.safety, period_ns)
                     .sensor_stale_cycles,

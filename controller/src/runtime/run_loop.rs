@@ -146,7 +146,7 @@ pub(crate) fn run_loop(
                     alive,
                     published_ns,
                     cycles,
-                    &d.events,
+                    &mut d.events,
                 );
                 continue;
             }

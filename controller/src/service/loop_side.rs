@@ -191,7 +191,7 @@ impl ServiceLoop {
         plant_alive: bool,
         now_ns: u64,
         cycles: u64,
-        events: &EventLog,
+        events: &mut EventLog,
     ) {
         let pose = cycle.pose();
         if self.mode == Mode::Approach && cycle.fault().is_none() {
@@ -247,13 +247,24 @@ impl ServiceLoop {
             Ordering::Relaxed,
         );
         s.plant_alive.store(plant_alive, Ordering::Relaxed);
-        let new = events.events().get(self.forwarded..).unwrap_or(&[]);
-        for e in new {
-            // A full ring (the service thread stalled) loses the event for the publisher only;
-            // the report keeps it.
-            let _ = self.events_out.push(*e);
+        for e in events.events().get(self.forwarded..).unwrap_or(&[]) {
+            // A full ring (the service thread stalled): the rest go on a later cycle.
+            if self.events_out.push(*e).is_err() {
+                break;
+            }
+            self.forwarded += 1;
         }
-        self.forwarded = events.events().len();
+        // A service-mode daemon runs for days, its log is allocated once: past three quarters
+        // full, the oldest events already forwarded (each published and written to
+        // events.jsonl by the service thread) are forgotten, down to half, so that recording
+        // never stops. The exit report holds the newest and counts the forgotten ones.
+        let held = events.events().len();
+        let capacity = events.capacity();
+        if held >= capacity - capacity / 4 {
+            let n = self.forwarded.min(held - capacity / 2);
+            events.forget_oldest(n);
+            self.forwarded -= n;
+        }
     }
 
     /// Sends an old plan back to be dropped off the loop.
