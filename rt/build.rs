@@ -38,8 +38,13 @@ fn main() {
             git(&["rev-parse", "--path-format=absolute", "--git-common-dir"]),
             git(&["symbolic-ref", "-q", "HEAD"]),
         ) {
-            println!("cargo:rerun-if-changed={common}/{head}");
-            println!("cargo:rerun-if-changed={common}/packed-refs");
+            // Only files that exist: cargo takes a missing watched file as always changed (a
+            // fresh clone may keep the branch in packed-refs only, or have no packed-refs).
+            for file in [format!("{common}/{head}"), format!("{common}/packed-refs")] {
+                if std::path::Path::new(&file).exists() {
+                    println!("cargo:rerun-if-changed={file}");
+                }
+            }
         }
     }
     println!("cargo:rerun-if-changed=build.rs");
