@@ -21,6 +21,7 @@
 //! (`commands_from_others`): no ENABLE or REARM of theirs reaches the drive.
 
 use crate::core::{CoreConfig, DriverCore, Port, TickTime};
+use crate::counts::DriverCounts;
 use crate::error::DriverError;
 use crate::hardware::Hardware;
 use crate::options::DriverOptions;
@@ -314,22 +315,8 @@ pub fn run_driver_with<H: Hardware>(
     let timing_dropped = timing_sink.dropped;
     timing_writer.finish(timing_sink)?;
 
-    let guard = core.guard();
-    let counters = core.counters();
     let report = DriverReport {
-        ticks: counters.ticks,
-        skipped_releases: ticker.skipped_total(),
-        sensor_frames: counters.sensor_frames - port.send_failures.min(counters.sensor_frames),
-        command_frames: guard.accepted,
-        invalid_commands: guard.rejected,
-        command_frames_lost: guard.frames_lost,
-        braked_ticks: counters.braked_ticks,
-        no_sample_ticks: counters.no_sample_ticks,
-        hardware_transient_errors: counters.transient_errors,
-        refused_mode_commands: counters.refused_mode,
-        commands_from_others: port.commands_from_others,
-        old_sample_commands: guard.old_sample,
-        clamped_ticks: counters.clamped_ticks,
+        counts: counts_now(&core, &port, &ticker, timing_dropped),
         tick_latency_us: tick_latency.percentiles_us(),
         round_trip_us: round_trip.percentiles_us(),
         rt,
@@ -340,7 +327,6 @@ pub fn run_driver_with<H: Hardware>(
         events_dropped: core.events().dropped(),
         end_reason: end_reason.to_string(),
         trigger: trigger.to_string(),
-        timing_log_dropped: timing_dropped,
         command_timeout_ns: cfg.command_timeout_ns,
     };
     match hw_fault {
@@ -397,21 +383,21 @@ fn run_ticks<H: Hardware>(
             release.wakeup_latency_ns(),
         ));
         if timing.wants_counts() {
-            timing.store_counts(&tick_counts(core, port, ticker, timing.dropped));
+            timing.store_counts(&counts_now(core, port, ticker, timing.dropped));
         }
     }
 }
 
-/// The counters the report at exit carries, as of this tick (for the periodic report).
-fn tick_counts<H: Hardware>(
+/// The loop's counters as of now: the periodic report's after each tick, the report's at exit.
+fn counts_now<H: Hardware>(
     core: &DriverCore<H, MonotonicClock>,
     port: &IpcPort,
     ticker: &Ticker,
     timing_log_dropped: u64,
-) -> crate::live_report::TickCounts {
+) -> DriverCounts {
     let guard = core.guard();
     let counters = core.counters();
-    crate::live_report::TickCounts {
+    DriverCounts {
         ticks: counters.ticks,
         skipped_releases: ticker.skipped_total(),
         sensor_frames: counters.sensor_frames - port.send_failures.min(counters.sensor_frames),

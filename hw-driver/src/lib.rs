@@ -8,6 +8,7 @@
 mod command_guard;
 pub mod conformance;
 mod core;
+mod counts;
 pub mod daemon;
 mod daemon_report;
 mod driver_loop;
@@ -27,6 +28,7 @@ pub use crate::core::{
     INVALID_COMMAND_LIMIT, INVALID_COMMAND_WINDOW, T0_NS,
 };
 pub use command_guard::{BrakeCause, CommandGuard, Decision, DriveState};
+pub use counts::DriverCounts;
 pub use daemon_report::{BusEventRecord, BusReport, HwDriverReport};
 pub use driver_loop::{run_driver, run_driver_with, DriverConfig};
 pub use error::{DriverError, HwError, Severity};

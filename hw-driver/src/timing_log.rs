@@ -4,7 +4,8 @@
 //! scenario's `[output]` says), and in service mode rewrites the daemon's report periodically
 //! from the same samples and the loop's counters (`crate::live_report`).
 
-use crate::live_report::{snapshot, LiveCounters, LiveReport, LiveStatic, TickCounts};
+use crate::counts::DriverCounts;
+use crate::live_report::{snapshot, LiveCounters, LiveReport, LiveStatic};
 use armloop_rt::{
     Clock, HlogOutput, IntervalRecorder, LatencyHistogram, MonotonicClock, RotationPolicy, RtError,
     DEFAULT_INTERVAL_NS,
@@ -84,7 +85,7 @@ impl TimingSink {
     }
 
     /// Shows the loop's counters to the periodic report (relaxed stores; a no-op without one).
-    pub fn store_counts(&self, c: &TickCounts) {
+    pub fn store_counts(&self, c: &DriverCounts) {
         if let Some(l) = self.live.as_ref() {
             l.store(c);
         }

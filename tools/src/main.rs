@@ -135,8 +135,6 @@ enum Command {
         #[arg(long)]
         write: Option<PathBuf>,
     },
-    /// Kill and freeze either daemon at seeded moments and check the survivor's reaction
-    /// (internal; `tools/measure/chaos.sh` runs it).
     /// Start one arm's daemons detached, the controller in service mode (README, Service mode).
     Up {
         /// Scenario file (default: the built-in default scenario).
@@ -233,6 +231,8 @@ enum Command {
         #[arg(long, requires = "once")]
         json: bool,
     },
+    /// Kill and freeze either daemon at seeded moments and check the survivor's reaction
+    /// (internal; `tools/measure/chaos.sh` runs it).
     #[command(name = "chaos", hide = true)]
     Chaos {
         /// Trials.

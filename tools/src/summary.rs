@@ -196,7 +196,7 @@ pub fn build(
     }
     events.sort_by_key(|e| e.t_ns);
     let command_frames_lost = p
-        .map(|p| p.command_frames_lost)
+        .map(|p| p.counts.command_frames_lost)
         .unwrap_or(c.ipc.command_frames_lost);
     Summary {
         scenario: c.scenario.clone(),
@@ -217,7 +217,7 @@ pub fn build(
             deadline_budget_us: c.timing.deadline_budget_us,
             deadline_misses: c.timing.deadline_misses,
             skipped_releases: c.timing.skipped_releases,
-            plant_skipped_releases: p.map(|p| p.skipped_releases),
+            plant_skipped_releases: p.map(|p| p.counts.skipped_releases),
             trigger: c.timing.trigger.clone(),
         },
         ipc: IpcSection {
@@ -226,7 +226,8 @@ pub fn build(
             frames_lost: c.ipc.sensor_frames_lost + command_frames_lost,
             sensor_frames_lost: c.ipc.sensor_frames_lost,
             command_frames_lost,
-            invalid_frames: c.ipc.invalid_frames + p.map(|p| p.invalid_commands).unwrap_or(0),
+            invalid_frames: c.ipc.invalid_frames
+                + p.map(|p| p.counts.invalid_commands).unwrap_or(0),
             telemetry_rows: c.ipc.telemetry_rows,
             telemetry_dropped: c.ipc.telemetry_dropped,
         },
