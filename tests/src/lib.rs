@@ -10,10 +10,17 @@ use std::process::{Command, Output};
 use std::sync::OnceLock;
 
 use armloop_testenv::target_dir;
+
+pub mod service;
 pub use armloop_testenv::workspace_root;
 
-/// Builds `armloop`, `controller`, `plant-emulator` and `hw-driver` in release mode once per test process
-/// and returns the folder holding them. Release, because these tests run the real-time loops.
+/// Builds the workspace's binaries (`armloop`, `controller`, `plant-emulator`, `hw-driver`) in
+/// release mode once per test process and returns the folder holding them. Release, because
+/// these tests run the real-time loops. `--workspace --bins --tests` resolves the same features
+/// as the README's `cargo test --workspace --release` (dev-dependencies' features included),
+/// so under that command this build finds everything fresh; a narrower `-p` build resolved
+/// fewer features and compiled the workspace's crates a second time, once per CI run and
+/// after every source change.
 pub fn binaries() -> &'static Path {
     static DIR: OnceLock<PathBuf> = OnceLock::new();
     DIR.get_or_init(|| {
@@ -24,14 +31,9 @@ pub fn binaries() -> &'static Path {
                 "build",
                 "--release",
                 "--quiet",
-                "-p",
-                "tools",
-                "-p",
-                "controller",
-                "-p",
-                "plant-emulator",
-                "-p",
-                "hw-driver",
+                "--workspace",
+                "--bins",
+                "--tests",
             ])
             .status()
             .expect("cannot run cargo to build the binaries");

@@ -32,7 +32,11 @@ fn a_paced_run_at_1_mbps_and_500_hz_completes() {
             .unwrap();
     assert!(shipped.contains("baud = 1000000") && shipped.contains("period_us = 2000"));
     let scenario = dir.join("paced.toml");
-    std::fs::write(&scenario, softer_gains(&xm430_tolerant_of_host_stalls(&shipped))).unwrap();
+    std::fs::write(
+        &scenario,
+        softer_gains(&xm430_tolerant_of_host_stalls(&shipped)),
+    )
+    .unwrap();
     let out_dir = dir.join("run");
     let out = run(&scenario, &out_dir);
     let stdout = String::from_utf8_lossy(&out.stdout);

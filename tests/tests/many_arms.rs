@@ -6,144 +6,16 @@
 //! (which cleans A's dead plant node) leaves B alone; `armloop down` of each. Timing is not
 //! judged here (the bench's figures do that: README "Many arms").
 
+use armloop_tests::service::{
+    ctl, output_text as text, state, wait_state, ArmObserver, ArmUp, STATE_TIMEOUT,
+};
 use armloop_tests::{armloop, read_json, scratch, serial, tolerant_of_host_stalls};
-use ipc_types::iceoryx2::port::subscriber::Subscriber;
-use ipc_types::iceoryx2::prelude::ipc;
-use ipc_types::{create_node, open_service, sensor_status, EventFrame, SensorFrame};
+use ipc_types::sensor_status;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 const A: &str = "arma";
 const B: &str = "armb";
-/// Generous: a state change takes a cycle plus the approach (~1 s); the host may stall.
-const STATE_TIMEOUT: Duration = Duration::from_secs(30);
-
-/// Takes both arms down however the test ends (and kills what is left by its pid file).
-struct Ups(Vec<(&'static str, PathBuf)>);
-
-impl Drop for Ups {
-    fn drop(&mut self) {
-        for (arm, dir) in &self.0 {
-            let _ = armloop(&["down", arm]);
-            for name in ["controller", "plant-emulator"] {
-                if let Ok(pid) = std::fs::read_to_string(dir.join(format!("{name}.pid"))) {
-                    if let Ok(pid) = pid.trim().parse::<u32>() {
-                        armloop_tests::kill(pid, libc::SIGKILL);
-                    }
-                }
-            }
-        }
-    }
-}
-
-fn text(out: &std::process::Output) -> String {
-    format!(
-        "{}{}",
-        String::from_utf8_lossy(&out.stdout),
-        String::from_utf8_lossy(&out.stderr)
-    )
-}
-
-/// `armloop ctl ARM args...`: (exit code, its line).
-fn ctl(arm: &str, args: &[&str]) -> (i32, String) {
-    let mut all = vec!["ctl", arm];
-    all.extend_from_slice(args);
-    let out = armloop(&all);
-    (
-        out.status.code().unwrap_or(-1),
-        text(&out).trim().to_string(),
-    )
-}
-
-/// (state, fault) from `[state S, fault F]` of `ctl ARM status`.
-fn state(arm: &str) -> (String, String) {
-    let (code, line) = ctl(arm, &["status"]);
-    assert_eq!(code, 0, "status of {arm} failed: {line}");
-    let inner = line
-        .rsplit_once("[state ")
-        .map(|(_, s)| s.trim_end_matches(']').to_string())
-        .unwrap_or_default();
-    let mut parts = inner.splitn(2, ", fault ");
-    (
-        parts.next().unwrap_or("").to_string(),
-        parts.next().unwrap_or("").to_string(),
-    )
-}
-
-fn wait_state(arm: &str, want: &str) -> (String, String) {
-    let start = Instant::now();
-    loop {
-        let s = state(arm);
-        if s.0 == want {
-            return s;
-        }
-        assert!(
-            start.elapsed() < STATE_TIMEOUT,
-            "{arm} stayed {s:?}, expected {want}"
-        );
-        std::thread::sleep(Duration::from_millis(50));
-    }
-}
-
-/// An observer of one arm's channels: its sensor frames (the plant's truth) and its events.
-struct Observer {
-    sensors: Subscriber<ipc::Service, SensorFrame, ()>,
-    events: Subscriber<ipc::Service, EventFrame, ()>,
-    seen: Vec<(String, String, String)>,
-    _node: ipc_types::iceoryx2::node::Node<ipc::Service>,
-}
-
-impl Observer {
-    fn open(arm: &str) -> Self {
-        let node = create_node("test-observer", arm).expect("node");
-        let sensors = open_service::<SensorFrame>(&node, arm)
-            .expect("sensor service")
-            .subscriber_builder()
-            .create()
-            .expect("sensor subscriber");
-        let events = open_service::<EventFrame>(&node, arm)
-            .expect("events service")
-            .subscriber_builder()
-            .create()
-            .expect("events subscriber");
-        Self {
-            sensors,
-            events,
-            seen: Vec::new(),
-            _node: node,
-        }
-    }
-
-    /// A sensor frame published after this call.
-    fn now(&mut self) -> SensorFrame {
-        while let Ok(Some(_)) = self.sensors.receive() {}
-        let start = Instant::now();
-        loop {
-            if let Ok(Some(s)) = self.sensors.receive() {
-                return *s.payload();
-            }
-            assert!(
-                start.elapsed() < STATE_TIMEOUT,
-                "the plant publishes nothing"
-            );
-            std::thread::sleep(Duration::from_millis(1));
-        }
-    }
-
-    /// Every event received so far: (source, kind, reason).
-    fn events(&mut self) -> &[(String, String, String)] {
-        while let Ok(Some(e)) = self.events.receive() {
-            let f = e.payload();
-            f.validate().expect("a valid event frame");
-            self.seen.push((
-                f.source.or_empty().to_string(),
-                f.kind.or_empty().to_string(),
-                f.reason.or_empty().to_string(),
-            ));
-        }
-        &self.seen
-    }
-}
 
 /// The default scenario, tolerant of this host's stalls (a stall must not latch a fault the
 /// test did not ask for; a plant's death is still seen at once), on arm `arma`.
@@ -216,7 +88,7 @@ fn two_arms_on_one_host_and_a_plant_killed_in_one_brakes_only_that_arm() {
     let (run_a, run_b) = (dir.join("run-a"), dir.join("run-b"));
     let sc = scenario(&dir);
     let out = up(&sc, &run_a, None);
-    let _ups = Ups(vec![(A, run_a.clone()), (B, run_b.clone())]);
+    let _ups = [ArmUp::new(A, run_a.clone()), ArmUp::new(B, run_b.clone())];
     assert!(out.status.success(), "up {A}: {}", text(&out));
     // The same scenario file for the second arm, its name from --arm.
     let out = up(&sc, &run_b, Some(B));
@@ -229,8 +101,8 @@ fn two_arms_on_one_host_and_a_plant_killed_in_one_brakes_only_that_arm() {
     assert!(!bad.status.success());
     assert!(text(&bad).contains("not allowed"), "{}", text(&bad));
 
-    let mut obs_a = Observer::open(A);
-    let mut obs_b = Observer::open(B);
+    let mut obs_a = ArmObserver::open(A);
+    let mut obs_b = ArmObserver::open(B);
     for arm in [A, B] {
         let (code, line) = ctl(arm, &["start", "default"]);
         assert_eq!(code, 0, "start {arm}: {line}");
@@ -308,7 +180,7 @@ fn two_arms_on_one_host_and_a_plant_killed_in_one_brakes_only_that_arm() {
     let run_a2 = dir.join("run-a2");
     let again = up(&sc, &run_a2, None);
     assert!(again.status.success(), "up {A} again: {}", text(&again));
-    let _ups2 = Ups(vec![(A, run_a2.clone())]);
+    let _ups2 = ArmUp::new(A, run_a2.clone());
     assert_eq!(state(A).0, "braked");
     let (sb, fb) = state(B);
     assert!(

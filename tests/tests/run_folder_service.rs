@@ -8,6 +8,7 @@
 //! the start and the state changes; the provenance is right (the scenario hash is the
 //! SHA-256 of the folder's `scenario.toml`, the commit that of this checkout).
 
+use armloop_tests::service::ArmUp;
 use armloop_tests::{armloop, read_json, scratch, serial, tolerant_of_host_stalls};
 use sha2::{Digest, Sha256};
 use std::collections::BTreeMap;
@@ -31,32 +32,8 @@ const STREAMS: [&str; 7] = [
     "events.jsonl",
 ];
 
-/// Stops the arm's daemons however the test ends.
-struct Up(PathBuf);
-
-impl Drop for Up {
-    fn drop(&mut self) {
-        let _ = armloop(&["down", ARM]);
-        for name in ["controller", "plant-emulator"] {
-            if let Ok(pid) = std::fs::read_to_string(self.0.join(format!("{name}.pid"))) {
-                if let Ok(pid) = pid.trim().parse::<u32>() {
-                    armloop_tests::kill(pid, libc::SIGKILL);
-                }
-            }
-        }
-    }
-}
-
 fn ctl(args: &[&str]) -> (i32, String) {
-    let mut all = vec!["ctl", ARM];
-    all.extend_from_slice(args);
-    let out = armloop(&all);
-    let text = format!(
-        "{}{}",
-        String::from_utf8_lossy(&out.stdout),
-        String::from_utf8_lossy(&out.stderr)
-    );
-    (out.status.code().unwrap_or(-1), text.trim().to_string())
+    armloop_tests::service::ctl(ARM, args)
 }
 
 /// The default scenario, tolerant of this host's stalls, with tiny rotation limits: 50 kB
@@ -180,7 +157,7 @@ fn a_service_run_folder_stays_bounded_and_its_reports_are_live() {
         "--out",
         run.to_str().unwrap(),
     ]);
-    let up = Up(run.clone());
+    let up = ArmUp::new(ARM, run.clone());
     assert!(
         out.status.success(),
         "armloop up failed: {}",

@@ -5,156 +5,25 @@
 //! are refused with a reason and change nothing; `armloop down` stops the controller first,
 //! and the controller's loop allocated nothing though it took every change.
 
+use armloop_tests::service::{self, ArmObserver, ArmUp, STATE_TIMEOUT};
 use armloop_tests::{armloop, read_json, scratch, serial, tolerant_of_host_stalls};
-use ipc_types::iceoryx2::port::subscriber::Subscriber;
-use ipc_types::iceoryx2::prelude::ipc;
-use ipc_types::{create_node, open_service, sensor_status, EventFrame, SensorFrame};
+use ipc_types::sensor_status;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 const ARM: &str = "arm0";
-/// Generous: a state change takes a cycle plus the approach (~1 s); the host may stall.
-const STATE_TIMEOUT: Duration = Duration::from_secs(30);
 
-/// Stops the arm's daemons however the test ends.
-struct Up(PathBuf);
-
-impl Drop for Up {
-    fn drop(&mut self) {
-        let _ = armloop(&["down", ARM]);
-        for name in ["controller", "plant-emulator"] {
-            if let Ok(pid) = std::fs::read_to_string(self.0.join(format!("{name}.pid"))) {
-                if let Ok(pid) = pid.trim().parse::<u32>() {
-                    armloop_tests::kill(pid, libc::SIGKILL);
-                }
-            }
-        }
-    }
-}
-
-/// `armloop ctl ARM args...`: (exit code, its one line of output).
 fn ctl(args: &[&str]) -> (i32, String) {
-    let mut all = vec!["ctl", ARM];
-    all.extend_from_slice(args);
-    let out = armloop(&all);
-    let text = format!(
-        "{}{}",
-        String::from_utf8_lossy(&out.stdout),
-        String::from_utf8_lossy(&out.stderr)
-    );
-    (out.status.code().unwrap_or(-1), text.trim().to_string())
+    service::ctl(ARM, args)
 }
 
 /// The state the controller reports (`[state X...]` of `ctl status`).
 fn state() -> String {
-    let (code, text) = ctl(&["status"]);
-    assert_eq!(code, 0, "status failed: {text}");
-    text.rsplit_once("[state ")
-        .map(|(_, s)| {
-            s.trim_end_matches(']')
-                .split(',')
-                .next()
-                .unwrap_or("")
-                .to_string()
-        })
-        .unwrap_or_default()
+    service::state(ARM).0
 }
 
 fn wait_state(want: &str) {
-    let start = Instant::now();
-    loop {
-        let s = state();
-        if s == want {
-            return;
-        }
-        assert!(
-            start.elapsed() < STATE_TIMEOUT,
-            "state stayed {s}, expected {want}"
-        );
-        std::thread::sleep(Duration::from_millis(50));
-    }
-}
-
-/// The plant's view: its newest sensor frame.
-struct Plant {
-    sensors: Subscriber<ipc::Service, SensorFrame, ()>,
-    events: Subscriber<ipc::Service, EventFrame, ()>,
-    seen: Vec<(String, String, String)>,
-    _node: ipc_types::iceoryx2::node::Node<ipc::Service>,
-}
-
-impl Plant {
-    fn open() -> Self {
-        let node = create_node("test-observer", ARM).expect("node");
-        let sensors = open_service::<SensorFrame>(&node, ARM)
-            .expect("sensor service")
-            .subscriber_builder()
-            .create()
-            .expect("sensor subscriber");
-        let events = open_service::<EventFrame>(&node, ARM)
-            .expect("events service")
-            .subscriber_builder()
-            .create()
-            .expect("events subscriber");
-        Self {
-            sensors,
-            events,
-            seen: Vec::new(),
-            _node: node,
-        }
-    }
-
-    /// A sensor frame published after this call (so it shows the drive's state now).
-    fn now(&mut self) -> SensorFrame {
-        while let Ok(Some(_)) = self.sensors.receive() {}
-        let start = Instant::now();
-        loop {
-            if let Ok(Some(s)) = self.sensors.receive() {
-                return *s.payload();
-            }
-            assert!(
-                start.elapsed() < STATE_TIMEOUT,
-                "the plant publishes nothing"
-            );
-            std::thread::sleep(Duration::from_millis(1));
-        }
-    }
-
-    /// Waits until the drive's state bits satisfy `ok` (the plant's own truth).
-    fn wait_drive(&mut self, what: &str, ok: impl Fn(u32) -> bool) -> SensorFrame {
-        let start = Instant::now();
-        loop {
-            let f = self.now();
-            if ok(f.status) {
-                return f;
-            }
-            assert!(
-                start.elapsed() < STATE_TIMEOUT,
-                "the plant's drive never became {what}: status bits {:#x}",
-                f.status
-            );
-        }
-    }
-
-    /// Every event received so far: (source, kind, reason).
-    fn events(&mut self) -> &[(String, String, String)] {
-        while let Ok(Some(e)) = self.events.receive() {
-            let f = e.payload();
-            f.validate().expect("a valid event frame");
-            self.seen.push((
-                f.source.or_empty().to_string(),
-                f.kind.or_empty().to_string(),
-                f.reason.or_empty().to_string(),
-            ));
-        }
-        &self.seen
-    }
-
-    fn saw(&mut self, source: &str, kind: &str, reason_has: &str) -> bool {
-        self.events()
-            .iter()
-            .any(|(s, k, r)| s == source && k == kind && r.contains(reason_has))
-    }
+    service::wait_state(ARM, want);
 }
 
 fn braked(bits: u32) -> bool {
@@ -204,7 +73,7 @@ fn service_mode_start_hold_start_stop_rearm_start_and_bad_requests_change_nothin
         "--out",
         run.to_str().unwrap(),
     ]);
-    let _up = Up(run.clone());
+    let _up = ArmUp::new(ARM, run.clone());
     assert!(
         out.status.success(),
         "armloop up failed: {}",
@@ -237,7 +106,7 @@ fn service_mode_start_hold_start_stop_rearm_start_and_bad_requests_change_nothin
         assert!(text.contains(want), "armloop status lacks `{want}`: {text}");
     }
 
-    let mut plant = Plant::open();
+    let mut plant = ArmObserver::open(ARM);
     // The safe start: braked and idle; the drive waits for its first ENABLE, not latched.
     assert_eq!(state(), "braked");
     let f = plant.now();

@@ -5,6 +5,7 @@
 //! re-armed; and a stall of the plant (SIGSTOP for longer than the sensor-stale limit: to the
 //! soak, as a host stall looks) is re-armed and the trajectory started again.
 
+use armloop_tests::service::ArmUp;
 use armloop_tests::{armloop, bin, binaries, read_json, scratch, serial, tolerant_of_host_stalls};
 use std::io::Read;
 use std::path::{Path, PathBuf};
@@ -12,22 +13,6 @@ use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
 const ARM: &str = "arm0";
-
-/// Kills whatever the soak left running however the test ends.
-struct Cleanup(PathBuf);
-
-impl Drop for Cleanup {
-    fn drop(&mut self) {
-        let _ = armloop(&["down", ARM]);
-        for name in ["controller", "plant-emulator"] {
-            if let Ok(pid) = std::fs::read_to_string(self.0.join(format!("run/{name}.pid"))) {
-                if let Ok(pid) = pid.trim().parse::<u32>() {
-                    armloop_tests::kill(pid, libc::SIGKILL);
-                }
-            }
-        }
-    }
-}
 
 /// The default scenario, tolerant of this host's stalls: a stall must not latch a fault these
 /// tests did not ask for; a killed plant is still seen at once. Beyond the shared edits, the
@@ -114,7 +99,7 @@ fn a_20_s_soak_reports_its_windows_samples_no_allocations_and_passes() {
     let _serial = serial();
     let dir = scratch("soak_20s");
     let out = dir.join("soak");
-    let _cleanup = Cleanup(out.clone());
+    let _cleanup = ArmUp::new(ARM, out.join("run"));
     let sc = scenario(&dir);
     let o = soak_command(&out, &sc, "20s")
         .output()
@@ -178,7 +163,7 @@ fn a_fault_no_host_stall_caused_ends_the_soak_and_is_reported_not_re_armed() {
     let _serial = serial();
     let dir = scratch("soak_fault");
     let out = dir.join("soak");
-    let _cleanup = Cleanup(out.clone());
+    let _cleanup = ArmUp::new(ARM, out.join("run"));
     let sc = scenario(&dir);
     // Built before the clock starts (bin() builds the binaries once per test process).
     let mut cmd = soak_command(&out, &sc, "60s");
@@ -239,7 +224,7 @@ fn a_stall_of_the_plant_past_the_sensor_stale_limit_is_re_armed_and_the_soak_goe
     let _serial = serial();
     let dir = scratch("soak_stall");
     let out = dir.join("soak");
-    let _cleanup = Cleanup(out.clone());
+    let _cleanup = ArmUp::new(ARM, out.join("run"));
     let sc = scenario(&dir);
     // Built before the clock starts (bin() builds the binaries once per test process).
     let mut cmd = soak_command(&out, &sc, "25s");
