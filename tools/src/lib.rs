@@ -2,6 +2,7 @@
 
 pub mod bench;
 pub mod bench_loops;
+pub mod bridge;
 pub mod calibrate;
 pub mod chaos;
 pub mod commands;
