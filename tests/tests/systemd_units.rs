@@ -1,4 +1,5 @@
-//! Issue 13's systemd units: `armloop install-units` writes the three template units and, per
+//! Issue 13's systemd units: `armloop install-units` writes the three template units, the
+//! host's zenoh bridge unit (issue 14: one per host, not real time) and, per
 //! `--scenario`, the arm's scenario and the drop-in binding its controller to the backend the
 //! scenario names (the plant for an emulated arm, hw-driver for a Dynamixel one); every unit
 //! and drop-in passes `systemd-analyze verify` with no complaint (systemd is installed through
@@ -103,6 +104,7 @@ fn units_and_drop_ins_pass_systemd_analyze_verify() {
     assert_eq!(
         files_under(&units),
         vec![
+            "armloop-bridge.service",
             "armloop-controller@.service",
             "armloop-controller@u0.service.d/backend.conf",
             "armloop-controller@u1.service.d/backend.conf",
@@ -156,9 +158,42 @@ fn units_and_drop_ins_pass_systemd_analyze_verify() {
         );
     }
 
+    // The bridge: one unit for the host, `armloop bridge` with the host's zenoh config, the
+    // daemons' user and iceoryx2 root, not real time (no notify, no RT limits).
+    let bridge = std::fs::read_to_string(units.join("armloop-bridge.service")).expect("bridge");
+    let config = etc.join("bridge.json5").display().to_string();
+    for line in [
+        "Type=simple".to_string(),
+        format!("ExecStart={bin_dir}/armloop bridge --config {config}"),
+        format!("AssertPathExists={config}"),
+        "User=root".to_string(),
+        "RemoveIPC=no".to_string(),
+        "PrivateTmp=no".to_string(),
+        "Nice=10".to_string(),
+        "Restart=on-failure".to_string(),
+    ] {
+        assert!(
+            bridge.lines().any(|l| l == line),
+            "armloop-bridge.service lacks `{line}`:\n{bridge}"
+        );
+    }
+    assert!(
+        bridge
+            .lines()
+            .any(|l| l.starts_with("Environment=ARMLOOP_IPC_ROOT=/")),
+        "{bridge}"
+    );
+    for absent in ["LimitRTPRIO", "WatchdogSec", "CPUSchedulingPolicy", "%i"] {
+        assert!(
+            !bridge.contains(absent),
+            "the bridge unit has {absent}:\n{bridge}"
+        );
+    }
+
     // Instances as systemd would load them (the template under the instance's name, with the
     // arm's drop-in folder beside it).
     let mut all: Vec<PathBuf> = [
+        "armloop-bridge.service",
         "armloop-plant@.service",
         "armloop-driver@.service",
         "armloop-controller@.service",

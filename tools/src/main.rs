@@ -192,12 +192,34 @@ enum Command {
         /// Folder of the per-arm scenarios `<arm>.toml` (default: /etc/armloop).
         #[arg(long)]
         config_dir: Option<PathBuf>,
-        /// Folder of controller, plant-emulator and hw-driver (default: beside armloop).
+        /// Folder of controller, plant-emulator, hw-driver and armloop (default: beside armloop).
         #[arg(long)]
         bin_dir: Option<PathBuf>,
         /// A scenario to install for its arm (repeatable, one per arm).
         #[arg(long)]
         scenario: Vec<PathBuf>,
+    },
+    /// Publish every live arm's telemetry, events and status on zenoh, for other hosts
+    /// (README, Across machines). Multicast scouting is off: only the endpoints named are used.
+    Bridge {
+        /// Listen for peers and clients on ENDPOINT (tcp/ADDR:PORT or tls/ADDR:PORT; repeatable).
+        #[arg(long, value_name = "ENDPOINT")]
+        listen: Vec<String>,
+        /// Connect to a router or peer at ENDPOINT (repeatable).
+        #[arg(long, value_name = "ENDPOINT")]
+        connect: Vec<String>,
+        /// A zenoh json5 configuration file; the flags override it.
+        #[arg(long, value_name = "FILE")]
+        config: Option<PathBuf>,
+        /// zenoh mode (default: the file's, else peer).
+        #[arg(long, value_enum)]
+        mode: Option<tools::bridge::config::Mode>,
+        /// Telemetry sent per arm: `all` (every cycle) or N frames a second [default: 100].
+        #[arg(long, value_name = "N|all", value_parser = tools::bridge::parse_rate)]
+        telemetry_hz: Option<tools::bridge::decimate::Rate>,
+        /// The host name in the key expressions (default: this machine's host name).
+        #[arg(long, value_name = "NAME")]
+        host: Option<String>,
     },
     /// Run the default arm (or a scenario's) in service mode for DURATION, its trajectory
     /// looped, re-armed after a host stall's fault, and write soak-report.json and .md
@@ -332,6 +354,22 @@ fn main() -> ExitCode {
             config_dir,
             bin_dir,
             scenarios: scenario,
+        }),
+        Command::Bridge {
+            listen,
+            connect,
+            config,
+            mode,
+            telemetry_hz,
+            host,
+        } => tools::bridge::command(&tools::bridge::config::BridgeConfig {
+            listen,
+            connect,
+            config_file: config,
+            mode,
+            rate: telemetry_hz.unwrap_or(tools::bridge::decimate::DEFAULT_RATE),
+            host,
+            remote_control: false,
         }),
         Command::Soak {
             duration,

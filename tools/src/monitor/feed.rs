@@ -1,6 +1,7 @@
-//! The monitor's only contact with an arm's loop: subscribers on `hil/<arm>/telemetry`,
-//! `hil/<arm>/status` and `hil/<arm>/events`, drained into an [`ArmView`], and the list of
-//! live arms from iceoryx2's node registry.
+//! The monitor's (and the zenoh bridge's) only contact with an arm's loop: subscribers on
+//! `hil/<arm>/telemetry`, `hil/<arm>/status` and `hil/<arm>/events`, drained into an
+//! [`ArmView`] (or handed frame by frame to the bridge), and the list of live arms from
+//! iceoryx2's node registry.
 //!
 //! Why a monitor that hangs (SIGSTOP) or dies changes nothing in the loop: every channel is
 //! opened through `ipc_types::open_service`, which refuses a service whose static
@@ -14,7 +15,9 @@
 //! them, so a monitor frozen while holding a sample cannot starve the publisher either; this
 //! one copies each payload and releases the sample at once. A dead monitor's node is cleaned
 //! by the next process that opens the service. The monitor publishes nothing and its control
-//! requests go to the controller's non-real-time service thread.
+//! requests go to the controller's non-real-time service thread. The bridge
+//! (`crate::bridge`) opens the same subscribers through [`ArmFeed::open_as`] under its own
+//! role and drains them the same way ([`ArmFeed::drain_each`]), so all of this holds for it.
 
 use super::arm_view::ArmView;
 use super::error::MonitorError;
@@ -62,7 +65,13 @@ pub struct ArmFeed {
 impl ArmFeed {
     /// Subscribes to `arm`'s telemetry, status and events.
     pub fn open(arm: &str) -> Result<Self, MonitorError> {
-        let node = create_node(ROLE, arm)?;
+        Self::open_as(ROLE, arm)
+    }
+
+    /// [`ArmFeed::open`] under the node role `role` (an `armloop-*` tool's, which `armloop
+    /// status` leaves out of its list and `armloop up` does not count as using the arm).
+    pub fn open_as(role: &str, arm: &str) -> Result<Self, MonitorError> {
+        let node = create_node(role, arm)?;
         let subscribe = |service: &str, e: String| MonitorError::Subscribe {
             service: format!("hil/{arm}/{service}"),
             reason: e,
@@ -90,24 +99,43 @@ impl ArmFeed {
     /// Takes every frame waiting into `view`; returns the telemetry frames taken.
     pub fn drain(&self, view: &mut ArmView) -> u64 {
         let mut n = 0;
+        let view = std::cell::RefCell::new(view);
+        self.drain_each(
+            |f| {
+                view.borrow_mut().on_telemetry(f);
+                n += 1;
+            },
+            |f| view.borrow_mut().on_status(f),
+            |f| view.borrow_mut().on_event(f),
+        );
+        n
+    }
+
+    /// Takes every frame waiting, telemetry first (of the current protocol version only),
+    /// then status, then events, each copied out and its sample released before the callback
+    /// runs.
+    pub fn drain_each(
+        &self,
+        mut on_telemetry: impl FnMut(&TelemetryFrame),
+        mut on_status: impl FnMut(&StatusFrame),
+        mut on_event: impl FnMut(&EventFrame),
+    ) {
         while let Ok(Some(s)) = self.telemetry.receive() {
             let f = *s.payload();
             drop(s);
             if f.header.protocol_version == ipc_types::PROTOCOL_VERSION {
-                view.on_telemetry(&f);
-                n += 1;
+                on_telemetry(&f);
             }
         }
         while let Ok(Some(s)) = self.status.receive() {
             let f = *s.payload();
             drop(s);
-            view.on_status(&f);
+            on_status(&f);
         }
         while let Ok(Some(s)) = self.events.receive() {
             let f = *s.payload();
             drop(s);
-            view.on_event(&f);
+            on_event(&f);
         }
-        n
     }
 }

@@ -1,6 +1,6 @@
 //! `armloop install-units`: writes the systemd template units of the three daemons
-//! (`armloop-plant@.service`, `armloop-driver@.service`, `armloop-controller@.service`) into
-//! DIR (default `/etc/systemd/system`), and for each `--scenario FILE` installs the scenario as
+//! (`armloop-plant@.service`, `armloop-driver@.service`, `armloop-controller@.service`) and the
+//! host's `armloop-bridge.service` into DIR (default `/etc/systemd/system`), and for each `--scenario FILE` installs the scenario as
 //! `<config-dir>/<arm>.toml` and the drop-in that binds that arm's controller to the backend
 //! the scenario names. Everything is checked first (user, binaries, scenarios) and written all
 //! or nothing (`write`). Conventions and directives: README, Running under systemd.
@@ -23,8 +23,8 @@ use write::Planned;
 pub const DEFAULT_UNIT_DIR: &str = "/etc/systemd/system";
 /// Where the per-arm scenarios go by default.
 pub const DEFAULT_CONFIG_DIR: &str = "/etc/armloop";
-/// The daemons the units start.
-const BINARIES: [&str; 3] = ["controller", "plant-emulator", "hw-driver"];
+/// The programs the units start.
+const BINARIES: [&str; 4] = ["controller", "plant-emulator", "hw-driver", "armloop"];
 
 /// What `armloop install-units` was asked.
 #[derive(Debug, Clone, Default)]
@@ -52,6 +52,8 @@ pub struct InstalledArm {
 #[derive(Debug, Clone)]
 pub struct Installed {
     pub files: Vec<PathBuf>,
+    /// The scenario folder (where the bridge's `bridge.json5` belongs).
+    pub config_dir: PathBuf,
     pub arms: Vec<InstalledArm>,
 }
 
@@ -201,6 +203,10 @@ pub fn install(req: &InstallRequest) -> Result<Installed, UnitsError> {
             path: unit_dir.join(CONTROLLER_TEMPLATE),
             text: templates::controller_unit(&common),
         },
+        Planned {
+            path: unit_dir.join(templates::BRIDGE_UNIT),
+            text: templates::bridge_unit(&common),
+        },
     ];
     for s in arms.values() {
         files.push(Planned {
@@ -217,6 +223,7 @@ pub fn install(req: &InstallRequest) -> Result<Installed, UnitsError> {
     write::write_all(&files)?;
     Ok(Installed {
         files: files.into_iter().map(|f| f.path).collect(),
+        config_dir,
         arms: arms
             .into_values()
             .map(|s| InstalledArm {
@@ -235,6 +242,12 @@ pub fn command(req: &InstallRequest) -> ExitCode {
                 println!("wrote {}", f.display());
             }
             println!("next: systemctl daemon-reload");
+            println!(
+                "the bridge: write {}/{} (its zenoh endpoints), then systemctl enable --now {}",
+                done.config_dir.display(),
+                templates::BRIDGE_CONFIG,
+                templates::BRIDGE_UNIT
+            );
             for a in &done.arms {
                 println!(
                     "arm {}: systemctl enable --now armloop-controller@{}.service (starts {} too)",

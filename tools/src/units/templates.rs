@@ -214,3 +214,49 @@ After={unit}
         },
     )
 }
+
+/// The bridge's unit (one per host, not a template).
+pub const BRIDGE_UNIT: &str = "armloop-bridge.service";
+/// The bridge's zenoh configuration in the config folder, written by the administrator
+/// (endpoints are the host's own choice; README, Across machines).
+pub const BRIDGE_CONFIG: &str = "bridge.json5";
+
+/// `armloop-bridge.service`: `armloop bridge` of this host, not real time.
+pub fn bridge_unit(c: &Common) -> String {
+    let config = format!("{}/{BRIDGE_CONFIG}", c.config_dir.trim_end_matches('/'));
+    format!(
+        "\
+# Written by `armloop install-units` (README, Across machines). One per host.
+[Unit]
+Description=armloop zenoh bridge: every live arm's telemetry, events and status
+# The host's zenoh endpoints (listen/connect), written by the administrator.
+AssertPathExists={config}
+Wants=network-online.target
+After=network-online.target
+StartLimitIntervalSec=60s
+StartLimitBurst=3
+
+[Service]
+# Not real time: a plain process (SCHED_OTHER, no CPU pinned), niced below the daemons'
+# non-real-time threads; it only subscribes to the arms' channels.
+Type=simple
+ExecStart={exe} bridge --config {config}
+User={user}
+# The iceoryx2 root of the arms it bridges.
+Environment=ARMLOOP_IPC_ROOT={root}
+RemoveIPC=no
+PrivateTmp=no
+Nice=10
+Restart=on-failure
+RestartSec={RESTART_SEC}s
+KillSignal=SIGTERM
+TimeoutStopSec=15s
+
+[Install]
+WantedBy=multi-user.target
+",
+        exe = bin(c, "armloop"),
+        user = c.user,
+        root = c.ipc_root,
+    )
+}

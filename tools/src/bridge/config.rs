@@ -1,0 +1,286 @@
+//! The bridge's settings (`armloop bridge` flags) and the zenoh configuration built from them:
+//! zenoh's defaults, under armloop's (multicast and gossip scouting off, no listener but the
+//! ones named), under the `--config` json5 file, under the flags.
+
+use super::decimate::{Rate, DEFAULT_RATE};
+use super::error::BridgeError;
+use std::path::PathBuf;
+
+/// zenoh's role for the bridge.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Mode {
+    /// Talks directly to the peers it connects to or that connect to it (the default).
+    Peer,
+    /// Talks through the one router or peer it connects to.
+    Client,
+}
+
+impl Mode {
+    fn as_str(self) -> &'static str {
+        match self {
+            Self::Peer => "peer",
+            Self::Client => "client",
+        }
+    }
+}
+
+/// What `armloop bridge` was asked.
+#[derive(Debug, Clone)]
+pub struct BridgeConfig {
+    /// `--listen ENDPOINT`: where others connect to this bridge.
+    pub listen: Vec<String>,
+    /// `--connect ENDPOINT`: routers or peers this bridge connects to.
+    pub connect: Vec<String>,
+    /// `--config FILE`: a zenoh json5 configuration, under the flags.
+    pub config_file: Option<PathBuf>,
+    /// `--mode`; `None`: the file's, else peer.
+    pub mode: Option<Mode>,
+    /// `--telemetry-hz N|all`.
+    pub rate: Rate,
+    /// `--host NAME`; `None`: gethostname(2).
+    pub host: Option<String>,
+    /// Remote control of the arms through a TLS queryable. False by default; nothing in this
+    /// build serves it yet, so no flag sets it (the remote-control code adds the flag with
+    /// the server, see `arms::ArmLink`).
+    pub remote_control: bool,
+}
+
+impl Default for BridgeConfig {
+    fn default() -> Self {
+        Self {
+            listen: Vec::new(),
+            connect: Vec::new(),
+            config_file: None,
+            mode: None,
+            rate: DEFAULT_RATE,
+            host: None,
+            remote_control: false,
+        }
+    }
+}
+
+/// The transports this build of zenoh has (`default-features = false`, tcp and tls).
+const PROTOCOLS: [&str; 2] = ["tcp", "tls"];
+
+/// Refuses an endpoint that is not `tcp|tls/<host>:<port>[?...][#...]`, before zenoh sees it
+/// (zenoh's own message for an unknown protocol or a missing port names neither).
+pub fn check_endpoint(flag: &'static str, endpoint: &str) -> Result<(), BridgeError> {
+    let bad = |reason: String| BridgeError::Endpoint {
+        flag,
+        endpoint: endpoint.to_string(),
+        reason,
+    };
+    let (proto, rest) = endpoint
+        .split_once('/')
+        .ok_or_else(|| bad("expected <protocol>/<address>, e.g. tcp/127.0.0.1:7447".into()))?;
+    if !PROTOCOLS.contains(&proto) {
+        return Err(bad(format!(
+            "protocol `{proto}` is not built in (only tcp and tls)"
+        )));
+    }
+    let address = rest.split(['?', '#']).next().unwrap_or("");
+    let (host, port) = address
+        .rsplit_once(':')
+        .ok_or_else(|| bad("expected <host>:<port> after the protocol".into()))?;
+    if host.is_empty() {
+        return Err(bad("no host before the port".into()));
+    }
+    port.parse::<u16>()
+        .map_err(|_| bad(format!("port `{port}` is not a number 0-65535")))?;
+    endpoint
+        .parse::<zenoh::config::EndPoint>()
+        .map_err(|e| bad(e.to_string()))?;
+    Ok(())
+}
+
+/// True if the json5 document `doc` sets the key `path` (`a/b/c`).
+fn sets(doc: &serde_json::Value, path: &str) -> bool {
+    let pointer = format!("/{path}");
+    doc.pointer(&pointer).is_some()
+}
+
+fn insert(config: &mut zenoh::Config, key: &str, json: &str) -> Result<(), BridgeError> {
+    config
+        .insert_json5(key, json)
+        .map_err(|e| BridgeError::ConfigKey {
+            key: key.to_string(),
+            reason: e.to_string(),
+        })
+}
+
+/// True if a zenoh endpoints value (a list, or lists per mode) names no endpoint for `mode`.
+fn no_endpoints(json: &str, mode: &str) -> bool {
+    match serde_json::from_str::<serde_json::Value>(json) {
+        Ok(serde_json::Value::Array(a)) => a.is_empty(),
+        Ok(serde_json::Value::Object(o)) => o
+            .get(mode)
+            .and_then(|v| v.as_array())
+            .is_none_or(|a| a.is_empty()),
+        _ => true,
+    }
+}
+
+/// The zenoh configuration of `cfg`: every endpoint checked, the file read and parsed, the
+/// flags applied on top; refuses one that names no endpoint.
+pub fn zenoh_config(cfg: &BridgeConfig) -> Result<zenoh::Config, BridgeError> {
+    for e in &cfg.listen {
+        check_endpoint("--listen", e)?;
+    }
+    for e in &cfg.connect {
+        check_endpoint("--connect", e)?;
+    }
+    let (mut config, doc) = match &cfg.config_file {
+        Some(path) => {
+            let shown = path.display().to_string();
+            let text = std::fs::read_to_string(path).map_err(|e| BridgeError::ConfigRead {
+                path: shown.clone(),
+                reason: e.to_string(),
+            })?;
+            let invalid = |reason: String| BridgeError::ConfigInvalid {
+                path: shown.clone(),
+                reason,
+            };
+            let doc: serde_json::Value =
+                json5::from_str(&text).map_err(|e| invalid(e.to_string()))?;
+            let config = zenoh::Config::from_json5(&text).map_err(|e| invalid(e.to_string()))?;
+            (config, doc)
+        }
+        None => (zenoh::Config::default(), serde_json::Value::Null),
+    };
+    // armloop's defaults, where the file says nothing: no traffic but to the endpoints named
+    // (zenoh's own defaults scout by UDP multicast and listen on every interface).
+    for (key, value) in [
+        ("scouting/multicast/enabled", "false"),
+        ("scouting/gossip/enabled", "false"),
+        ("listen/endpoints", "[]"),
+        ("mode", "\"peer\""),
+    ] {
+        if !sets(&doc, key) {
+            insert(&mut config, key, value)?;
+        }
+    }
+    let list = |v: &[String]| serde_json::Value::from(v.to_vec()).to_string();
+    if !cfg.listen.is_empty() {
+        insert(&mut config, "listen/endpoints", &list(&cfg.listen))?;
+    }
+    if !cfg.connect.is_empty() {
+        insert(&mut config, "connect/endpoints", &list(&cfg.connect))?;
+    }
+    if let Some(mode) = cfg.mode {
+        insert(&mut config, "mode", &format!("\"{}\"", mode.as_str()))?;
+    }
+    let mode = config
+        .get_json("mode")
+        .ok()
+        .and_then(|m| serde_json::from_str::<String>(&m).ok())
+        .unwrap_or_else(|| "peer".to_string());
+    let get = |key: &str| config.get_json(key).unwrap_or_default();
+    if no_endpoints(&get("listen/endpoints"), &mode)
+        && no_endpoints(&get("connect/endpoints"), &mode)
+    {
+        return Err(BridgeError::NoEndpoint);
+    }
+    Ok(config)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn with(listen: &[&str], connect: &[&str]) -> BridgeConfig {
+        BridgeConfig {
+            listen: listen.iter().map(|s| s.to_string()).collect(),
+            connect: connect.iter().map(|s| s.to_string()).collect(),
+            ..BridgeConfig::default()
+        }
+    }
+
+    fn get(c: &zenoh::Config, key: &str) -> serde_json::Value {
+        serde_json::from_str(&c.get_json(key).unwrap()).unwrap()
+    }
+
+    #[test]
+    fn scouting_is_off_and_only_named_endpoints_are_used() {
+        let c = zenoh_config(&with(&["tcp/127.0.0.1:7447"], &[])).unwrap();
+        assert_eq!(get(&c, "scouting/multicast/enabled"), false);
+        assert_eq!(get(&c, "scouting/gossip/enabled"), false);
+        assert_eq!(get(&c, "mode"), "peer");
+        assert_eq!(
+            get(&c, "listen/endpoints"),
+            serde_json::json!(["tcp/127.0.0.1:7447"])
+        );
+        assert!(matches!(
+            zenoh_config(&with(&[], &[])),
+            Err(BridgeError::NoEndpoint)
+        ));
+    }
+
+    #[test]
+    fn bad_endpoints_are_refused_by_name() {
+        for bad in [
+            "127.0.0.1:7447",
+            "udp/127.0.0.1:7447",
+            "tcp/127.0.0.1",
+            "tcp/127.0.0.1:99999",
+            "tcp/:7447",
+        ] {
+            let e = zenoh_config(&with(&[bad], &[])).unwrap_err();
+            assert!(
+                matches!(
+                    e,
+                    BridgeError::Endpoint {
+                        flag: "--listen",
+                        ..
+                    }
+                ),
+                "{bad}: {e}"
+            );
+            assert!(e.to_string().contains(bad), "{e}");
+        }
+        assert!(check_endpoint("--connect", "tls/[::1]:7447").is_ok());
+        assert!(check_endpoint("--connect", "tcp/localhost:7447#iface=lo").is_ok());
+    }
+
+    #[test]
+    fn the_file_is_under_the_flags_and_over_armloops_defaults() {
+        let dir = std::env::temp_dir().join(format!("armloop-bridge-cfg-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let file = dir.join("z.json5");
+        std::fs::write(
+            &file,
+            "{ mode: 'client', connect: { endpoints: ['tcp/127.0.0.1:7000'] },\n\
+             scouting: { gossip: { enabled: true } } // a comment\n}",
+        )
+        .unwrap();
+        let mut cfg = with(&[], &[]);
+        cfg.config_file = Some(file.clone());
+        let c = zenoh_config(&cfg).unwrap();
+        assert_eq!(get(&c, "mode"), "client");
+        assert_eq!(
+            get(&c, "scouting/gossip/enabled"),
+            true,
+            "the file's choice"
+        );
+        assert_eq!(
+            get(&c, "scouting/multicast/enabled"),
+            false,
+            "armloop's default"
+        );
+        cfg.mode = Some(Mode::Peer);
+        cfg.connect = vec!["tcp/127.0.0.1:7001".into()];
+        let c = zenoh_config(&cfg).unwrap();
+        assert_eq!(get(&c, "mode"), "peer", "the flag wins");
+        assert_eq!(
+            get(&c, "connect/endpoints"),
+            serde_json::json!(["tcp/127.0.0.1:7001"])
+        );
+
+        std::fs::write(&file, "{ mode: ").unwrap();
+        let e = zenoh_config(&cfg).unwrap_err();
+        assert!(matches!(e, BridgeError::ConfigInvalid { .. }), "{e}");
+        cfg.config_file = Some(dir.join("absent.json5"));
+        let e = zenoh_config(&cfg).unwrap_err();
+        assert!(matches!(e, BridgeError::ConfigRead { .. }), "{e}");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}
