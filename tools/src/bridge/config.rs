@@ -3,7 +3,7 @@
 //! ones named), under the `--config` json5 file, under the flags.
 
 use super::decimate::{Rate, DEFAULT_RATE};
-use super::error::BridgeError;
+use super::error::{one_line, BridgeError};
 use std::path::PathBuf;
 
 /// zenoh's role for the bridge.
@@ -89,7 +89,7 @@ pub fn check_endpoint(flag: &'static str, endpoint: &str) -> Result<(), BridgeEr
         .map_err(|_| bad(format!("port `{port}` is not a number 0-65535")))?;
     endpoint
         .parse::<zenoh::config::EndPoint>()
-        .map_err(|e| bad(e.to_string()))?;
+        .map_err(|e| bad(one_line(e)))?;
     Ok(())
 }
 
@@ -104,7 +104,7 @@ fn insert(config: &mut zenoh::Config, key: &str, json: &str) -> Result<(), Bridg
         .insert_json5(key, json)
         .map_err(|e| BridgeError::ConfigKey {
             key: key.to_string(),
-            reason: e.to_string(),
+            reason: one_line(e),
         })
 }
 
@@ -138,7 +138,7 @@ pub fn zenoh_config(cfg: &BridgeConfig) -> Result<zenoh::Config, BridgeError> {
             })?;
             let invalid = |reason: String| BridgeError::ConfigInvalid {
                 path: shown.clone(),
-                reason,
+                reason: one_line(reason),
             };
             let doc: serde_json::Value =
                 json5::from_str(&text).map_err(|e| invalid(e.to_string()))?;

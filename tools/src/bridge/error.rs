@@ -3,6 +3,17 @@
 use super::encoding::NameError;
 use thiserror::Error;
 
+/// `reason` on one line: zenoh's and json5's messages can span several (a source excerpt).
+pub fn one_line(reason: impl std::fmt::Display) -> String {
+    reason
+        .to_string()
+        .lines()
+        .map(str::trim)
+        .filter(|l| !l.is_empty() && *l != "|")
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
 /// A failed bridge.
 #[derive(Debug, Error)]
 pub enum BridgeError {

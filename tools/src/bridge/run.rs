@@ -5,7 +5,7 @@
 use super::arms::ArmLink;
 use super::config::{zenoh_config, BridgeConfig};
 use super::encoding::{encode_json, key, local_host_name, validate_host, Stream, WireSummary};
-use super::error::BridgeError;
+use super::error::{one_line, BridgeError};
 use crate::monitor::feed::live_arms;
 use std::collections::BTreeMap;
 use std::time::{Duration, Instant};
@@ -37,7 +37,7 @@ pub fn run(cfg: &BridgeConfig, stop: &armloop_rt::TerminationFlag) -> Result<(),
     let host = host_name(cfg)?;
     let config = zenoh_config(cfg)?;
     let session = zenoh::open(config).wait().map_err(|e| BridgeError::Open {
-        reason: e.to_string(),
+        reason: one_line(e),
     })?;
     let summary_key = key(&host, "", Stream::Summary)?;
     let summary = session
