@@ -10,6 +10,7 @@ pub mod cyclictest;
 pub mod daemons;
 pub mod doctor;
 pub mod error;
+pub mod fleet;
 pub mod iox2_config;
 pub mod launcher;
 pub mod monitor;

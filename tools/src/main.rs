@@ -154,8 +154,13 @@ enum Command {
         /// The arm's name (`arm_name` of its scenario).
         arm: String,
     },
-    /// Every live arm on this host: its processes and its service-mode controller's state.
-    Status,
+    /// Every live arm on this host: its processes and its service-mode controller's state;
+    /// with --zenoh, every arm of every host the bridge at ENDPOINT reaches.
+    Status {
+        /// A bridge's zenoh endpoint (e.g. tcp/10.0.0.5:7447): the fleet seen through it.
+        #[arg(long, value_name = "ENDPOINT")]
+        zenoh: Option<String>,
+    },
     /// Send one request to a service-mode arm's controller and print its answer.
     Ctl {
         /// The arm's name.
@@ -246,8 +251,12 @@ enum Command {
     },
     /// The live monitor of one arm or of every live arm (terminal UI; README, Live monitor).
     Monitor {
-        /// The arm's name (default: every live arm, Tab to switch).
+        /// The arm's name (default: every live arm, Tab to switch); with --zenoh, ARM or
+        /// HOST/ARM.
         arm: Option<String>,
+        /// A bridge's zenoh endpoint (e.g. tcp/10.0.0.5:7447): monitor the arms it reaches.
+        #[arg(long, value_name = "ENDPOINT")]
+        zenoh: Option<String>,
         /// Print one JSON snapshot (a second of telemetry) and exit; needs --json.
         #[arg(long, requires = "json")]
         once: bool,
@@ -332,7 +341,8 @@ fn main() -> ExitCode {
             tools::service::up::command(scenario, arm.as_deref(), out)
         }
         Command::Down { arm } => tools::service::down::command(&arm),
-        Command::Status => tools::service::status::command(),
+        Command::Status { zenoh: None } => tools::service::status::command(),
+        Command::Status { zenoh: Some(e) } => tools::fleet::status::command(&e),
         Command::Iox2Config { write, force } => {
             tools::iox2_config::command(write.as_deref(), force)
         }
@@ -386,7 +396,9 @@ fn main() -> ExitCode {
             sample_s: sample,
             disk_limit_bytes: disk_limit_mib << 20,
         }),
-        Command::Monitor { arm, once, .. } => tools::monitor::command(arm.as_deref(), once),
+        Command::Monitor {
+            arm, once, zenoh, ..
+        } => tools::monitor::command(arm.as_deref(), once, zenoh.as_deref()),
         Command::Chaos { runs, seed, out } => {
             tools::chaos::command(&tools::chaos::ChaosRequest { runs, seed, out })
         }

@@ -1,10 +1,13 @@
 //! The monitor's state between two screens: the arms it follows (feed and view), which one is
 //! selected, the re-arm confirmation, the status line and the keys' meaning. Keys are handled
 //! by a plain function of this state (unit-tested); sending a request runs `armloop ctl`'s own
-//! client (crate::service::ctl) on a helper thread so the screen keeps drawing meanwhile.
+//! client (crate::service::ctl) on a helper thread so the screen keeps drawing meanwhile. The
+//! arms come from a [`Source`] (this host's iceoryx2 channels or a bridge's zenoh keys); keys
+//! that would send a request do nothing but say why when the source's [`Control`] is
+//! disabled.
 
 use super::arm_view::ArmView;
-use super::feed::{self, ArmFeed};
+use super::source::{Control, Feed, Source};
 use std::sync::mpsc::{channel, Receiver, Sender};
 
 /// A key the monitor understands.
@@ -31,7 +34,9 @@ pub enum Action {
 /// One followed arm.
 pub struct Followed {
     /// None while the arm's subscribers could not be opened (retried at each discovery).
-    pub feed: Option<ArmFeed>,
+    pub feed: Option<Feed>,
+    /// The arm's label in its source (`arm`, or `host/arm` through a bridge).
+    pub label: String,
     pub view: ArmView,
     /// Its controller process is listed alive.
     pub live: bool,
@@ -47,13 +52,17 @@ pub struct App {
     pub confirm: Option<String>,
     /// The answer to the last request, or what the monitor is doing.
     pub line: String,
+    /// Where the arms come from.
+    pub source: Source,
+    /// What the control keys may do (the source's, kept here so the keys need no I/O).
+    pub control: Control,
     answers_tx: Sender<String>,
     answers: Receiver<String>,
 }
 
 impl App {
-    /// A monitor of `only`, or of every live arm.
-    pub fn new(only: Option<&str>) -> Self {
+    /// A monitor of `only` (a label of `source`), or of every live arm.
+    pub fn new(source: Source, only: Option<&str>) -> Self {
         let (answers_tx, answers) = channel();
         Self {
             arms: Vec::new(),
@@ -61,14 +70,26 @@ impl App {
             only: only.map(str::to_string),
             confirm: None,
             line: String::new(),
+            control: source.control(),
+            source,
             answers_tx,
             answers,
         }
     }
 
-    /// The selected arm's name.
+    /// The selected arm's label.
     pub fn selected_arm(&self) -> Option<&str> {
-        self.arms.get(self.selected).map(|a| a.view.arm.as_str())
+        self.arms.get(self.selected).map(|a| a.label.as_str())
+    }
+
+    /// The line of keys, the control keys marked disabled when the source cannot send.
+    pub fn keys_line(&self) -> String {
+        match &self.control {
+            Control::Local => "Tab/←/→ arm   s operator stop   r re-arm (y/n)   q quit".to_string(),
+            Control::Disabled(_) => {
+                "Tab/←/→ arm   s, r disabled (remote view)   q quit".to_string()
+            }
+        }
     }
 
     /// What a key does (no I/O).
@@ -94,6 +115,12 @@ impl App {
                 self.selected = (self.selected + n - 1) % n;
                 None
             }
+            Key::Char('s') | Key::Char('r') if self.disabled_why().is_some() => {
+                if let (Some(why), Some(a)) = (self.disabled_why(), self.selected_arm()) {
+                    self.line = format!("{a}: {why}; `s` and `r` send nothing");
+                }
+                None
+            }
             Key::Char('s') => self.selected_arm().map(|a| Action::Send {
                 arm: a.to_string(),
                 kind: "stop",
@@ -109,8 +136,19 @@ impl App {
         }
     }
 
+    fn disabled_why(&self) -> Option<&'static str> {
+        match &self.control {
+            Control::Local => None,
+            Control::Disabled(why) => Some(*why),
+        }
+    }
+
     /// Sends `kind` to `arm` on a helper thread; its answer becomes the status line.
     pub fn send(&mut self, arm: String, kind: &'static str) {
+        if let Some(why) = self.disabled_why() {
+            self.line = format!("{kind} {arm}: not sent: {why}");
+            return;
+        }
         self.line = format!("{kind} {arm}: sent, waiting for the answer");
         let tx = self.answers_tx.clone();
         let what = format!("{kind} {arm}");
@@ -133,8 +171,9 @@ impl App {
         while let Ok(line) = self.answers.try_recv() {
             self.line = line;
         }
+        self.source.drain();
         for a in &mut self.arms {
-            if let Some(f) = &a.feed {
+            if let Some(f) = &mut a.feed {
                 f.drain(&mut a.view);
             }
         }
@@ -142,26 +181,27 @@ impl App {
 
     /// Follows arms that came up, marks those whose controller is gone.
     pub fn discover(&mut self) {
-        let live = feed::live_arms();
+        let live = self.source.live_arms();
         let wanted: Vec<String> = match &self.only {
             Some(a) => vec![a.clone()],
             None => live.clone(),
         };
-        for arm in wanted {
-            if !self.arms.iter().any(|a| a.view.arm == arm) {
+        for label in wanted {
+            if !self.arms.iter().any(|a| a.label == label) {
                 self.arms.push(Followed {
                     feed: None,
-                    view: ArmView::new(&arm),
+                    view: self.source.view(&label),
+                    label,
                     live: false,
                 });
             }
         }
         for a in &mut self.arms {
-            a.live = live.contains(&a.view.arm);
+            a.live = live.contains(&a.label);
             if a.live && a.feed.is_none() {
-                match ArmFeed::open(&a.view.arm) {
+                match self.source.open(&a.label) {
                     Ok(f) => a.feed = Some(f),
-                    Err(e) => self.line = format!("{}: {e}", a.view.arm),
+                    Err(e) => self.line = format!("{}: {e}", a.label),
                 }
             }
         }
@@ -173,11 +213,12 @@ mod tests {
     use super::*;
 
     fn app(arms: &[&str]) -> App {
-        let mut app = App::new(None);
+        let mut app = App::new(Source::Local, None);
         for a in arms {
             app.arms.push(Followed {
                 feed: None,
                 view: ArmView::new(a),
+                label: a.to_string(),
                 live: true,
             });
         }
@@ -204,6 +245,20 @@ mod tests {
                 kind: "rearm"
             })
         );
+    }
+
+    #[test]
+    fn a_disabled_source_sends_nothing_and_says_why() {
+        let mut app = app(&["rig-a/arm0"]);
+        app.control = Control::Disabled("remote view: no control");
+        assert_eq!(app.on_key(Key::Char('s')), None);
+        assert!(app.line.contains("remote view: no control"), "{}", app.line);
+        assert_eq!(app.on_key(Key::Char('r')), None);
+        assert_eq!(app.confirm, None, "no re-arm question either");
+        assert!(app.keys_line().contains("disabled"));
+        app.send("rig-a/arm0".to_string(), "stop");
+        assert!(app.line.contains("not sent"), "{}", app.line);
+        assert_eq!(app.on_key(Key::Char('q')), Some(Action::Quit));
     }
 
     #[test]

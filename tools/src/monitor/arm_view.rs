@@ -37,6 +37,10 @@ pub struct EventView {
     pub source: String,
     pub kind: String,
     pub reason: String,
+    /// When this monitor took it (CLOCK_MONOTONIC of the monitor's host, s): remotely, minus
+    /// `t_s` is how late the event arrived (hosts on one machine share the clock; across
+    /// machines the two clocks are unrelated).
+    pub received_t_s: f64,
 }
 
 /// One point of the plotted paths: the controller's time, the tip and its reference (m).
@@ -51,6 +55,8 @@ pub struct PathPoint {
 #[derive(Debug, Clone)]
 pub struct ArmView {
     pub arm: String,
+    /// The host that publishes the arm, for an arm seen through a bridge (None: this host).
+    pub host: Option<String>,
     pub latest: Option<TelemetryFrame>,
     pub status: Option<StatusView>,
     pub path: VecDeque<PathPoint>,
@@ -69,6 +75,7 @@ impl ArmView {
     pub fn new(arm: &str) -> Self {
         Self {
             arm: arm.to_string(),
+            host: None,
             latest: None,
             status: None,
             path: VecDeque::new(),
@@ -84,6 +91,17 @@ impl ArmView {
     /// Takes one telemetry frame.
     pub fn on_telemetry(&mut self, f: &TelemetryFrame) {
         self.gaps.observe(f.header.sequence, f.cycle);
+        self.take(f);
+    }
+
+    /// Takes one telemetry frame that came through a bridge, whose sequence gaps are mostly
+    /// frames its decimation left out (crate::monitor::gaps).
+    pub fn on_remote_telemetry(&mut self, f: &TelemetryFrame) {
+        self.gaps.observe_remote(f.header.sequence, f.cycle);
+        self.take(f);
+    }
+
+    fn take(&mut self, f: &TelemetryFrame) {
         self.wakeup.record(f.release_ns, f.wakeup_latency_ns);
         self.execution.record(f.release_ns, f.execution_ns);
         self.first_release_ns.get_or_insert(f.release_ns);
@@ -133,14 +151,28 @@ impl ArmView {
             self.malformed += 1;
             return;
         }
-        self.events.push_back(EventView {
+        self.on_event_view(EventView {
             t_s: f.header.sample_time_ns as f64 * 1e-9,
             source: f.source.or_empty().to_string(),
             kind: f.kind.or_empty().to_string(),
             reason: f.reason.or_empty().to_string(),
+            received_t_s: armloop_rt::MonotonicClock::now() as f64 * 1e-9,
         });
+    }
+
+    /// Takes one decoded event.
+    pub fn on_event_view(&mut self, e: EventView) {
+        self.events.push_back(e);
         while self.events.len() > EVENTS_KEPT {
             self.events.pop_front();
+        }
+    }
+
+    /// `host/arm` for an arm seen through a bridge, else the arm's name.
+    pub fn label(&self) -> String {
+        match &self.host {
+            Some(h) => format!("{h}/{}", self.arm),
+            None => self.arm.clone(),
         }
     }
 

@@ -26,9 +26,9 @@ pub fn draw(frame: &mut Frame, app: &mut App) {
         .iter()
         .map(|a| {
             let name = if a.live {
-                a.view.arm.clone()
+                a.label.clone()
             } else {
-                format!("{} (not live)", a.view.arm)
+                format!("{} (not live)", a.label)
             };
             Line::from(name)
         })
@@ -46,8 +46,7 @@ pub fn draw(frame: &mut Frame, app: &mut App) {
         status,
     );
     frame.render_widget(
-        Paragraph::new("Tab/←/→ arm   s operator stop   r re-arm (y/n)   q quit")
-            .style(Style::default().add_modifier(Modifier::DIM)),
+        Paragraph::new(app.keys_line()).style(Style::default().add_modifier(Modifier::DIM)),
         keys,
     );
     let Some(arm) = app.arms.get_mut(app.selected) else {

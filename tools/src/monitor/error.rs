@@ -23,6 +23,9 @@ pub enum MonitorError {
     /// The snapshot could not be encoded.
     #[error("cannot encode the snapshot as JSON: {0}")]
     Json(#[from] serde_json::Error),
+    /// A remote view failed (endpoint unreachable, no arm seen, ...).
+    #[error(transparent)]
+    Fleet(#[from] crate::fleet::FleetError),
     /// An iceoryx2 node or service could not be opened.
     #[error(transparent)]
     Ipc(#[from] ipc_types::IpcError),

@@ -1,7 +1,9 @@
 //! Counting what the lossy telemetry channel did not deliver to this monitor: a gap in the
 //! frames' sequence numbers (the controller numbers every cycle it runs) is a frame missed;
 //! a jump of the cycle index beyond the sequence step is a release the controller itself
-//! skipped (no frame was ever sent for it), counted apart.
+//! skipped (no frame was ever sent for it), counted apart. Through a bridge, a sequence gap
+//! is mostly a frame the bridge's decimation did not send (`not_sent`); the frames the bridge
+//! itself lost come with each batch and are the ones counted missed.
 
 /// Telemetry frames seen and missed, and releases the controller skipped, for one arm.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
@@ -15,6 +17,9 @@ pub struct GapCounter {
     pub skipped: u64,
     /// Times the sequence went backwards (a new controller for the arm): counting restarts.
     pub restarts: u64,
+    /// Through a bridge: sequence gaps the bridge did not report lost (its decimation, or a
+    /// batch this viewer's queue dropped).
+    pub not_sent: u64,
 }
 
 impl GapCounter {
@@ -32,11 +37,39 @@ impl GapCounter {
         }
         self.last = Some((sequence, cycle));
     }
+
+    /// Takes one frame received through a bridge: its sequence gaps count as `not_sent`, the
+    /// bridge's own losses come through [`GapCounter::add_lost`].
+    pub fn observe_remote(&mut self, sequence: u64, cycle: u64) {
+        let missed = self.missed;
+        self.observe(sequence, cycle);
+        self.not_sent += self.missed - missed;
+        self.missed = missed;
+    }
+
+    /// Takes `lost` frames a bridge reported lost before it could send them.
+    pub fn add_lost(&mut self, lost: u64) {
+        self.missed += lost;
+        self.not_sent = self.not_sent.saturating_sub(lost);
+    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn through_a_bridge_gaps_are_not_sent_unless_the_bridge_lost_them() {
+        let mut g = GapCounter::default();
+        // Every 10th frame sent; then a batch reporting 10 frames lost.
+        for k in 0..5u64 {
+            g.observe_remote(10 * k + 1, 10 * k);
+        }
+        assert_eq!((g.seen, g.missed, g.not_sent, g.skipped), (5, 0, 36, 0));
+        g.add_lost(10);
+        g.observe_remote(61, 60);
+        assert_eq!((g.missed, g.not_sent), (10, 35));
+    }
 
     #[test]
     fn sequence_gaps_are_missed_frames_and_cycle_jumps_are_skipped_releases() {

@@ -1,7 +1,8 @@
 //! `armloop monitor [ARM]`: the live monitor of one arm or of every live arm (a ratatui
 //! terminal UI fed by subscribing to the arm's telemetry, status and events channels, its
 //! keys sent as control requests), and `--once --json`, one snapshot for scripts (README,
-//! Live monitor).
+//! Live monitor). With `--zenoh ENDPOINT` the same views of every arm a bridge reaches
+//! (crate::monitor::zenoh_feed; README, Across machines).
 
 pub mod app;
 pub mod arm_view;
@@ -10,16 +11,29 @@ pub mod error;
 pub mod feed;
 pub mod gaps;
 pub mod snapshot;
+pub mod source;
 pub mod tui;
 pub mod window;
+pub mod zenoh_feed;
 
 pub use error::MonitorError;
 
-/// `armloop monitor`: the terminal UI, or with `once` the JSON snapshot.
-pub fn command(arm: Option<&str>, once: bool) -> std::process::ExitCode {
+/// `armloop monitor`: the terminal UI, or with `once` the JSON snapshot; of this host's arms,
+/// or with `zenoh` of every arm the bridge at that endpoint reaches.
+pub fn command(arm: Option<&str>, once: bool, zenoh: Option<&str>) -> std::process::ExitCode {
+    let source = match zenoh {
+        None => source::Source::Local,
+        Some(endpoint) => match zenoh_feed::ZenohSource::connect(endpoint) {
+            Ok(z) => source::Source::Zenoh(z),
+            Err(e) => {
+                eprintln!("armloop monitor: {e}");
+                return std::process::ExitCode::from(1);
+            }
+        },
+    };
     if once {
-        snapshot::command(arm)
+        snapshot::command(source, arm)
     } else {
-        tui::command(arm)
+        tui::command(source, arm)
     }
 }

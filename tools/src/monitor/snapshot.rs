@@ -3,7 +3,7 @@
 
 use super::arm_view::{ArmView, EventView};
 use super::error::MonitorError;
-use super::feed::{self, ArmFeed};
+use super::source::Source;
 use super::window::Percentiles;
 use serde::Serialize;
 use std::time::{Duration, Instant};
@@ -34,12 +34,18 @@ pub struct TelemetryCount {
     pub seen: u64,
     pub missed: u64,
     pub skipped_releases: u64,
+    /// Through a bridge: frames its decimation did not send (absent for this host's arms).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub not_sent: Option<u64>,
 }
 
 /// One arm's snapshot.
 #[derive(Debug, Serialize)]
 pub struct ArmSnapshot {
     pub arm: String,
+    /// The publishing host, for an arm seen through a bridge (absent for this host's arms).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub host: Option<String>,
     pub state: Option<String>,
     pub fault: Option<String>,
     pub law: Option<String>,
@@ -73,6 +79,7 @@ pub fn of(view: &mut ArmView) -> Option<ArmSnapshot> {
     let st = view.status.clone();
     Some(ArmSnapshot {
         arm: view.arm.clone(),
+        host: view.host.clone(),
         state: st.as_ref().map(|s| s.state.clone()),
         fault: st.as_ref().map(|s| s.fault.clone()),
         law: st.as_ref().map(|s| s.law.clone()),
@@ -98,6 +105,7 @@ pub fn of(view: &mut ArmView) -> Option<ArmSnapshot> {
             seen: view.gaps.seen,
             missed: view.gaps.missed,
             skipped_releases: view.gaps.skipped,
+            not_sent: view.host.is_some().then_some(view.gaps.not_sent),
         },
         events: view
             .events
@@ -110,27 +118,28 @@ pub fn of(view: &mut ArmView) -> Option<ArmSnapshot> {
     })
 }
 
-/// Collects and returns the snapshot of `arm`, or of every live arm.
-pub fn collect(arm: Option<&str>) -> Result<Snapshot, MonitorError> {
+/// Collects and returns the snapshot of `arm`, or of every live arm, of `source`.
+pub fn collect(mut source: Source, arm: Option<&str>) -> Result<Snapshot, MonitorError> {
     let arms = match arm {
-        Some(a) => {
-            feed::require_live(a)?;
-            vec![a.to_string()]
-        }
-        None => {
-            let all = feed::live_arms();
-            if all.is_empty() {
-                return Err(MonitorError::NoArm);
-            }
-            all
-        }
+        Some(a) => vec![source.require_live(a)?],
+        None => source.require_any()?,
     };
     let mut feeds = Vec::new();
     for a in &arms {
-        feeds.push((ArmFeed::open(a)?, ArmView::new(a)));
+        feeds.push((source.open(a)?, source.view(a)));
+    }
+    if let Source::Zenoh(z) = &source {
+        // A script (or a test) that injects something while the snapshot collects learns
+        // here that the arms were seen and their events are subscribed.
+        eprintln!(
+            "armloop monitor: following {} through {}",
+            arms.join(", "),
+            z.endpoint()
+        );
     }
     let start = Instant::now();
     loop {
+        source.drain();
         for (f, v) in feeds.iter_mut() {
             f.drain(v);
         }
@@ -146,7 +155,7 @@ pub fn collect(arm: Option<&str>) -> Result<Snapshot, MonitorError> {
         if start.elapsed() > FIRST_FRAME_WAIT {
             if let Some((_, v)) = feeds.iter().find(|(_, v)| v.latest.is_none()) {
                 return Err(MonitorError::NoTelemetry {
-                    arm: v.arm.clone(),
+                    arm: v.label(),
                     waited_s: FIRST_FRAME_WAIT.as_secs_f64(),
                 });
             }
@@ -159,7 +168,7 @@ pub fn collect(arm: Option<&str>) -> Result<Snapshot, MonitorError> {
             Some(s) => out.push(s),
             None => {
                 return Err(MonitorError::NoTelemetry {
-                    arm: v.arm.clone(),
+                    arm: v.label(),
                     waited_s: COLLECT_WAIT.as_secs_f64(),
                 })
             }
@@ -169,8 +178,9 @@ pub fn collect(arm: Option<&str>) -> Result<Snapshot, MonitorError> {
 }
 
 /// `--once --json`: prints the snapshot; exit 1 with one line on stderr if it cannot.
-pub fn command(arm: Option<&str>) -> std::process::ExitCode {
-    let text = collect(arm).and_then(|s| serde_json::to_string_pretty(&s).map_err(Into::into));
+pub fn command(source: Source, arm: Option<&str>) -> std::process::ExitCode {
+    let text =
+        collect(source, arm).and_then(|s| serde_json::to_string_pretty(&s).map_err(Into::into));
     match text {
         Ok(text) => {
             println!("{text}");

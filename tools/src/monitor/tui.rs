@@ -4,7 +4,7 @@
 
 use super::app::{Action, App, Key};
 use super::error::MonitorError;
-use super::feed;
+use super::source::Source;
 use ratatui::crossterm::event::{self, Event, KeyCode, KeyEventKind, KeyModifiers};
 use std::time::{Duration, Instant};
 
@@ -37,15 +37,17 @@ fn key_of(code: KeyCode, modifiers: KeyModifiers) -> Option<Key> {
     })
 }
 
-/// Runs the monitor of `arm` (or of every live arm) until `q`.
-pub fn run(arm: Option<&str>) -> Result<(), MonitorError> {
+/// Runs the monitor of `arm` (or of every live arm) of `source` until `q`.
+pub fn run(mut source: Source, arm: Option<&str>) -> Result<(), MonitorError> {
     // Refuse before the terminal is taken over, so the error reads as a normal line.
-    match arm {
-        Some(a) => feed::require_live(a)?,
-        None if feed::live_arms().is_empty() => return Err(MonitorError::NoArm),
-        None => {}
-    }
-    let mut app = App::new(arm);
+    let only = match arm {
+        Some(a) => Some(source.require_live(a)?),
+        None => {
+            source.require_any()?;
+            None
+        }
+    };
+    let mut app = App::new(source, only.as_deref());
     app.discover();
     let mut terminal = ratatui::try_init()?;
     let _restore = Restore;
@@ -83,8 +85,8 @@ pub fn run(arm: Option<&str>) -> Result<(), MonitorError> {
 }
 
 /// `armloop monitor [ARM]`: exit 0 on `q`, 1 with one line on stderr on an error.
-pub fn command(arm: Option<&str>) -> std::process::ExitCode {
-    match run(arm) {
+pub fn command(source: Source, arm: Option<&str>) -> std::process::ExitCode {
+    match run(source, arm) {
         Ok(()) => std::process::ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("armloop monitor: {e}");
