@@ -66,9 +66,11 @@ mod tests {
             g.observe_remote(10 * k + 1, 10 * k);
         }
         assert_eq!((g.seen, g.missed, g.not_sent, g.skipped), (5, 0, 36, 0));
+        // The next frame is 20 on: of the 19 in between, the bridge lost 10 (its batch says
+        // so, before the frames) and its decimation left out 9.
         g.add_lost(10);
         g.observe_remote(61, 60);
-        assert_eq!((g.missed, g.not_sent), (10, 35));
+        assert_eq!((g.missed, g.not_sent), (10, 36 + 9));
     }
 
     #[test]

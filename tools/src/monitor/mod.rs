@@ -24,7 +24,7 @@ pub fn command(arm: Option<&str>, once: bool, zenoh: Option<&str>) -> std::proce
     let source = match zenoh {
         None => source::Source::Local,
         Some(endpoint) => match zenoh_feed::ZenohSource::connect(endpoint) {
-            Ok(z) => source::Source::Zenoh(z),
+            Ok(z) => source::Source::Zenoh(Box::new(z)),
             Err(e) => {
                 eprintln!("armloop monitor: {e}");
                 return std::process::ExitCode::from(1);

@@ -13,7 +13,7 @@ pub enum Source {
     /// This host's arms, under this process's iceoryx2 root.
     Local,
     /// Every arm a bridge reaches, through one zenoh client session.
-    Zenoh(ZenohSource),
+    Zenoh(Box<ZenohSource>),
 }
 
 /// One followed arm's frames.
