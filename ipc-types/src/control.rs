@@ -15,6 +15,8 @@ pub const ARG_BYTES: usize = 256;
 pub const MESSAGE_BYTES: usize = 240;
 /// Bytes of a name (state, fault, event kind, law).
 pub const NAME_BYTES: usize = 32;
+/// Bytes of a request's origin (who asked from another host, through a bridge).
+pub const ORIGIN_BYTES: usize = 128;
 
 /// Fixed-size NUL-padded UTF-8 text.
 #[repr(C)]
@@ -119,6 +121,10 @@ pub struct ControlRequest {
     /// `start`: where the law comes from (its `[controller] law` and `[law]`), same forms;
     /// empty: the daemon's own law.
     pub law: Text<ARG_BYTES>,
+    /// Who asked, for a request that came from another host through `armloop bridge` (the
+    /// requester's TLS certificate name and what it says of itself); empty for a local tool.
+    /// The controller logs every request with an origin as a `remote_request` event.
+    pub origin: Text<ORIGIN_BYTES>,
 }
 
 impl ControlRequest {
@@ -130,6 +136,7 @@ impl ControlRequest {
             _pad: 0,
             trajectory: Text::empty(),
             law: Text::empty(),
+            origin: Text::empty(),
         }
     }
 
@@ -147,6 +154,9 @@ impl ControlRequest {
         }
         if self.law.as_str().is_none() {
             return Err(FrameError::NotText { field: "law" });
+        }
+        if self.origin.as_str().is_none() {
+            return Err(FrameError::NotText { field: "origin" });
         }
         Ok(kind)
     }

@@ -3,7 +3,8 @@
 use iceoryx2::prelude::ZeroCopySend;
 
 /// Bumped whenever a frame layout or meaning changes; a peer with another version is rejected.
-pub const PROTOCOL_VERSION: u32 = 1;
+/// 2: `ControlRequest::origin` (requests from other hosts).
+pub const PROTOCOL_VERSION: u32 = 2;
 
 /// Common header of every frame.
 #[repr(C)]

@@ -22,7 +22,7 @@ mod validate;
 
 pub use control::{
     ControlRequest, ControlResponse, EventFrame, RequestKind, ServiceState, StatusFrame, Text,
-    ARG_BYTES, MESSAGE_BYTES, NAME_BYTES,
+    ARG_BYTES, MESSAGE_BYTES, NAME_BYTES, ORIGIN_BYTES,
 };
 pub use control_service::{control_service_name, open_control, ControlService};
 pub use error::{FrameError, IpcError};

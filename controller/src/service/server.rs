@@ -121,6 +121,22 @@ pub fn spawn_server(
     }
 }
 
+/// The `remote_request` event of a request that came from another host through a bridge
+/// (a non-empty origin): `<request> from <origin>`. Every such request is logged, a refused
+/// or malformed one too, so a person can tell who stopped or started an arm from afar.
+fn remote_event(r: &ControlRequest) -> Option<EventFrame> {
+    let origin = r.origin.as_str().unwrap_or("(origin not UTF-8)");
+    if origin.is_empty() {
+        return None;
+    }
+    let kind = RequestKind::from_raw(r.kind).map_or("an unknown request", RequestKind::as_str);
+    let mut f = EventFrame::zeroed();
+    f.source = Text::new("remote");
+    f.kind = Text::new("remote_request");
+    f.reason = Text::new(&format!("{kind} from {origin}"));
+    Some(f)
+}
+
 impl Server {
     fn run(&mut self, ready: std::sync::mpsc::Sender<Result<(), IpcError>>) {
         let opened = (|| {
@@ -173,6 +189,10 @@ impl Server {
                 self.publish_event(&events, f, e.t_ns);
             }
             while let Ok(Some(request)) = server.receive() {
+                // Who asked from another host is logged before what came of it.
+                if let Some(f) = remote_event(request.payload()) {
+                    self.publish_event(&events, f, clock.now_ns());
+                }
                 let (response, note) = self.answer(request.payload());
                 let _ = request.send_copy(response);
                 if let Some(f) = note {
@@ -494,5 +514,27 @@ impl Server {
             ));
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_request_from_afar_is_an_event_naming_who_asked_and_a_local_one_is_not() {
+        let mut r = ControlRequest::new(RequestKind::Stop);
+        assert!(
+            remote_event(&r).is_none(),
+            "a local request is no remote event"
+        );
+        r.origin = Text::new("cn=op1 via zenoh (says root@hostb)");
+        let f = remote_event(&r).expect("a remote request is an event");
+        assert_eq!(f.source.or_empty(), "remote");
+        assert_eq!(f.kind.or_empty(), "remote_request");
+        assert_eq!(
+            f.reason.or_empty(),
+            "stop from cn=op1 via zenoh (says root@hostb)"
+        );
     }
 }
