@@ -17,6 +17,29 @@ struct Cli {
     command: Command,
 }
 
+/// The TLS files of a zenoh link (README, Across machines): all three or none.
+#[derive(clap::Args, Debug, Clone)]
+struct TlsArgs {
+    /// The certificate authority (PEM) that signed both sides' certificates.
+    #[arg(long, value_name = "FILE")]
+    tls_ca: Option<PathBuf>,
+    /// This side's certificate (PEM); its common name is who this side is.
+    #[arg(long, value_name = "FILE")]
+    tls_cert: Option<PathBuf>,
+    /// This side's private key (PEM).
+    #[arg(long, value_name = "FILE")]
+    tls_key: Option<PathBuf>,
+}
+
+impl TlsArgs {
+    fn files(self) -> Result<Option<tools::fleet::TlsFiles>, ExitCode> {
+        tools::fleet::TlsFiles::from_flags(self.tls_ca, self.tls_cert, self.tls_key).map_err(|e| {
+            eprintln!("armloop: {e}");
+            ExitCode::from(2)
+        })
+    }
+}
+
 #[derive(Subcommand)]
 enum Command {
     /// Run a scenario through the controller and plant-emulator daemons (real time, iceoryx2);
@@ -158,10 +181,13 @@ enum Command {
         /// A bridge's zenoh endpoint (e.g. tcp/10.0.0.5:7447): the fleet seen through it.
         #[arg(long, value_name = "ENDPOINT")]
         zenoh: Option<String>,
+        #[command(flatten)]
+        tls: TlsArgs,
     },
-    /// Send one request to a service-mode arm's controller and print its answer.
+    /// Send one request to a service-mode arm's controller and print its answer; with
+    /// --zenoh, to HOST/ARM through that host's bridge (TLS only, `bridge --remote-control`).
     Ctl {
-        /// The arm's name.
+        /// The arm's name (HOST/ARM with --zenoh).
         arm: String,
         /// status, start, hold, stop or rearm.
         request: String,
@@ -170,6 +196,11 @@ enum Command {
         /// start: take the law (`[controller] law` and `[law]`) from this built-in scenario or file.
         #[arg(long)]
         law: Option<String>,
+        /// A remote arm's bridge endpoint (tls/ADDR:PORT); needs the --tls-* files.
+        #[arg(long, value_name = "ENDPOINT")]
+        zenoh: Option<String>,
+        #[command(flatten)]
+        tls: TlsArgs,
     },
     /// The iceoryx2 config file that lets iceoryx2's own tools (`iox2 service list`, `iox2
     /// node list`) see this root's armloop services: printed, or written as
@@ -223,6 +254,15 @@ enum Command {
         /// The host name in the key expressions (default: this machine's host name).
         #[arg(long, value_name = "NAME")]
         host: Option<String>,
+        /// Serve the arms' control requests from other hosts: TLS endpoints only, the --tls-*
+        /// files, and --allow-cn for who may ask (every request is logged as an event).
+        #[arg(long)]
+        remote_control: bool,
+        /// A certificate common name that may send requests (repeatable).
+        #[arg(long, value_name = "NAME", requires = "remote_control")]
+        allow_cn: Vec<String>,
+        #[command(flatten)]
+        tls: TlsArgs,
     },
     /// Run the default arm (or a scenario's) in service mode for DURATION, its trajectory
     /// looped, re-armed after a host stall's fault, and write soak-report.json and .md
@@ -255,6 +295,8 @@ enum Command {
         /// A bridge's zenoh endpoint (e.g. tcp/10.0.0.5:7447): monitor the arms it reaches.
         #[arg(long, value_name = "ENDPOINT")]
         zenoh: Option<String>,
+        #[command(flatten)]
+        tls: TlsArgs,
         /// Print one JSON snapshot (a second of telemetry) and exit; needs --json.
         #[arg(long, requires = "json")]
         once: bool,
@@ -341,8 +383,14 @@ fn main() -> ExitCode {
             tools::service::up::command(scenario, arm.as_deref(), out)
         }
         Command::Down { arm } => tools::service::down::command(&arm),
-        Command::Status { zenoh: None } => tools::service::status::command(),
-        Command::Status { zenoh: Some(e) } => tools::fleet::status::command(&e),
+        Command::Status { zenoh: None, .. } => tools::service::status::command(),
+        Command::Status {
+            zenoh: Some(e),
+            tls,
+        } => match tls.files() {
+            Ok(t) => tools::fleet::status::command(&e, t.as_ref()),
+            Err(code) => code,
+        },
         Command::Iox2Config { write, force } => {
             tools::iox2_config::command(write.as_deref(), force)
         }
@@ -351,7 +399,27 @@ fn main() -> ExitCode {
             request,
             trajectory,
             law,
+            zenoh: None,
+            ..
         } => tools::service::ctl::command(&arm, &request, trajectory.as_deref(), law.as_deref()),
+        Command::Ctl {
+            arm,
+            request,
+            trajectory,
+            law,
+            zenoh: Some(endpoint),
+            tls,
+        } => match tls.files() {
+            Ok(t) => tools::fleet::ctl::command(&tools::fleet::ctl::RemoteRequest {
+                endpoint: &endpoint,
+                tls: t.as_ref(),
+                target: &arm,
+                request: &request,
+                trajectory: trajectory.as_deref(),
+                law: law.as_deref(),
+            }),
+            Err(code) => code,
+        },
         Command::InstallUnits {
             user,
             dir,
@@ -372,15 +440,27 @@ fn main() -> ExitCode {
             mode,
             telemetry_hz,
             host,
-        } => tools::bridge::command(&tools::bridge::config::BridgeConfig {
-            listen,
-            connect,
-            config_file: config,
-            mode,
-            rate: telemetry_hz.unwrap_or(tools::bridge::decimate::DEFAULT_RATE),
-            host,
-            remote_control: false,
-        }),
+            remote_control,
+            allow_cn,
+            tls,
+        } => {
+            let tls = match tls.files() {
+                Ok(t) => t,
+                Err(code) => return code,
+            };
+            let remote_control =
+                remote_control.then_some(tools::bridge::remote::RemoteControl { allow_cn });
+            tools::bridge::command(&tools::bridge::config::BridgeConfig {
+                listen,
+                connect,
+                config_file: config,
+                mode,
+                rate: telemetry_hz.unwrap_or(tools::bridge::decimate::DEFAULT_RATE),
+                host,
+                tls,
+                remote_control,
+            })
+        }
         Command::Soak {
             duration,
             out,
@@ -397,8 +477,15 @@ fn main() -> ExitCode {
             disk_limit_bytes: disk_limit_mib << 20,
         }),
         Command::Monitor {
-            arm, once, zenoh, ..
-        } => tools::monitor::command(arm.as_deref(), once, zenoh.as_deref()),
+            arm,
+            once,
+            zenoh,
+            tls,
+            ..
+        } => match tls.files() {
+            Ok(t) => tools::monitor::command(arm.as_deref(), once, zenoh.as_deref(), t.as_ref()),
+            Err(code) => code,
+        },
         Command::Chaos { runs, seed, out } => {
             tools::chaos::command(&tools::chaos::ChaosRequest { runs, seed, out })
         }

@@ -18,6 +18,7 @@ use super::encoding::{
     MAX_BATCH_FRAMES,
 };
 use super::error::BridgeError;
+use super::remote_server::RemoteServer;
 use crate::monitor::feed::ArmFeed;
 use ipc_types::{EventFrame, StatusFrame, TelemetryFrame};
 use zenoh::bytes::Encoding;
@@ -62,11 +63,9 @@ pub struct ArmLink {
     pub invalid_frames: u64,
     /// zenoh puts that failed (the session closed, a full queue refusing a blocking put).
     pub send_failures: u64,
-    // Remote-control seam: the per-arm remote-control server (a zenoh queryable for
-    // `hil/<arm>/control` requests, TLS only, every request logged as an event with its
-    // origin) is held here when `BridgeConfig::remote_control` is set; it is created in
-    // `ArmLink::open` once the arm's feed is open and dropped with the link when the arm goes
-    // (`super::run`). Nothing serves control across hosts in this build.
+    /// With `--remote-control`: the arm's remote-control server, dropped with the link when
+    /// the arm goes (`super::remote_server`).
+    remote: Option<RemoteServer>,
 }
 
 fn declare(
@@ -92,7 +91,15 @@ impl ArmLink {
     /// Subscribes to `arm` on iceoryx2 and declares its publishers on zenoh. Telemetry and
     /// status drop under congestion (the next batch supersedes them); events block (an event
     /// is rare and must arrive) and are sent at once (`express`).
-    pub fn open(session: &Session, host: &str, arm: &str, rate: Rate) -> Result<Self, String> {
+    /// With `remote`, the arm's remote-control server too; an arm that cannot have one (a
+    /// batch run has no control service) is bridged without it, and why is said once.
+    pub fn open(
+        session: &Session,
+        host: &str,
+        arm: &str,
+        rate: Rate,
+        remote: bool,
+    ) -> Result<Self, String> {
         let feed = ArmFeed::open_as(ROLE, arm).map_err(|e| e.to_string())?;
         let k = |s| key(host, arm, s).map_err(|e| e.to_string());
         let publishers = Publishers {
@@ -121,6 +128,17 @@ impl ArmLink {
             )
             .map_err(|e| e.to_string())?,
         };
+        let remote = if remote {
+            match RemoteServer::open(session, host, arm, ROLE) {
+                Ok(r) => Some(r),
+                Err(e) => {
+                    eprintln!("armloop bridge: arm {arm}: no remote control: {e}");
+                    None
+                }
+            }
+        } else {
+            None
+        };
         Ok(Self {
             arm: arm.to_string(),
             host: host.to_string(),
@@ -135,11 +153,13 @@ impl ArmLink {
             latest_status: None,
             invalid_frames: 0,
             send_failures: 0,
+            remote,
         })
     }
 
     /// Drains the arm's subscribers and publishes what came: the chosen telemetry frames in
-    /// batches of at most [`MAX_BATCH_FRAMES`], every valid status and event.
+    /// batches of at most [`MAX_BATCH_FRAMES`], every valid status and event; then serves the
+    /// remote requests waiting, if any.
     pub fn pump(&mut self) {
         let mut telemetry: Vec<TelemetryFrame> = Vec::new();
         let mut status: Vec<StatusFrame> = Vec::new();
@@ -173,6 +193,9 @@ impl ArmLink {
                 }
                 Err(_) => self.invalid_frames += 1,
             }
+        }
+        if let Some(r) = self.remote.as_mut() {
+            r.serve();
         }
     }
 

@@ -4,6 +4,8 @@
 
 use super::decimate::{Rate, DEFAULT_RATE};
 use super::error::{one_line, BridgeError};
+use super::remote::RemoteControl;
+use crate::fleet::TlsFiles;
 use std::path::PathBuf;
 
 /// zenoh's role for the bridge.
@@ -39,10 +41,12 @@ pub struct BridgeConfig {
     pub rate: Rate,
     /// `--host NAME`; `None`: gethostname(2).
     pub host: Option<String>,
-    /// Remote control of the arms through a TLS queryable. False by default; nothing in this
-    /// build serves it yet, so no flag sets it (the remote-control code adds the flag with
-    /// the server, see `arms::ArmLink`).
-    pub remote_control: bool,
+    /// `--tls-ca`, `--tls-cert`, `--tls-key`: the bridge's certificate for `tls/` endpoints
+    /// (mutual TLS: every peer proves a certificate this CA signed).
+    pub tls: Option<TlsFiles>,
+    /// `--remote-control`: serve the arms' control requests to the named certificates, over
+    /// TLS only (`super::remote`). `None` (the default): nothing is served.
+    pub remote_control: Option<RemoteControl>,
 }
 
 impl Default for BridgeConfig {
@@ -54,7 +58,8 @@ impl Default for BridgeConfig {
             mode: None,
             rate: DEFAULT_RATE,
             host: None,
-            remote_control: false,
+            tls: None,
+            remote_control: None,
         }
     }
 }
@@ -108,21 +113,28 @@ fn insert(config: &mut zenoh::Config, key: &str, json: &str) -> Result<(), Bridg
         })
 }
 
-/// True if a zenoh endpoints value (a list, or lists per mode) names no endpoint for `mode`.
-fn no_endpoints(json: &str, mode: &str) -> bool {
+/// The endpoints a zenoh endpoints value (a list, or lists per mode) names for `mode`.
+fn endpoints_of(json: &str, mode: &str) -> Vec<String> {
+    let list = |v: &serde_json::Value| -> Vec<String> {
+        v.as_array()
+            .map(|a| {
+                a.iter()
+                    .filter_map(|e| e.as_str().map(str::to_string))
+                    .collect()
+            })
+            .unwrap_or_default()
+    };
     match serde_json::from_str::<serde_json::Value>(json) {
-        Ok(serde_json::Value::Array(a)) => a.is_empty(),
-        Ok(serde_json::Value::Object(o)) => o
-            .get(mode)
-            .and_then(|v| v.as_array())
-            .is_none_or(|a| a.is_empty()),
-        _ => true,
+        Ok(v @ serde_json::Value::Array(_)) => list(&v),
+        Ok(serde_json::Value::Object(o)) => o.get(mode).map(list).unwrap_or_default(),
+        _ => Vec::new(),
     }
 }
 
-/// The zenoh configuration of `cfg`: every endpoint checked, the file read and parsed, the
-/// flags applied on top; refuses one that names no endpoint.
-pub fn zenoh_config(cfg: &BridgeConfig) -> Result<zenoh::Config, BridgeError> {
+/// The zenoh configuration of `cfg` for the bridge of `host`: every endpoint checked, the
+/// file read and parsed, the flags applied on top, remote control's TLS and access control
+/// last; refuses one that names no endpoint, and remote control on any endpoint but TLS.
+pub fn zenoh_config(cfg: &BridgeConfig, host: &str) -> Result<zenoh::Config, BridgeError> {
     for e in &cfg.listen {
         check_endpoint("--listen", e)?;
     }
@@ -175,10 +187,22 @@ pub fn zenoh_config(cfg: &BridgeConfig) -> Result<zenoh::Config, BridgeError> {
         .and_then(|m| serde_json::from_str::<String>(&m).ok())
         .unwrap_or_else(|| "peer".to_string());
     let get = |key: &str| config.get_json(key).unwrap_or_default();
-    if no_endpoints(&get("listen/endpoints"), &mode)
-        && no_endpoints(&get("connect/endpoints"), &mode)
-    {
+    let mut endpoints = endpoints_of(&get("listen/endpoints"), &mode);
+    endpoints.extend(endpoints_of(&get("connect/endpoints"), &mode));
+    if endpoints.is_empty() {
         return Err(BridgeError::NoEndpoint);
+    }
+    if let Some(rc) = &cfg.remote_control {
+        if sets(&doc, "access_control") {
+            return Err(BridgeError::RemoteAclInFile);
+        }
+        super::remote::check(rc, cfg.tls.as_ref(), &endpoints)?;
+        super::remote::apply(&mut config, rc, host)?;
+    }
+    if let Some(t) = &cfg.tls {
+        let tls = |e: crate::fleet::FleetError| BridgeError::Tls(e.to_string());
+        t.check().map_err(tls)?;
+        t.apply(&mut config).map_err(tls)?;
     }
     Ok(config)
 }
@@ -201,7 +225,7 @@ mod tests {
 
     #[test]
     fn scouting_is_off_and_only_named_endpoints_are_used() {
-        let c = zenoh_config(&with(&["tcp/127.0.0.1:7447"], &[])).unwrap();
+        let c = zenoh_config(&with(&["tcp/127.0.0.1:7447"], &[]), "h").unwrap();
         assert_eq!(get(&c, "scouting/multicast/enabled"), false);
         assert_eq!(get(&c, "scouting/gossip/enabled"), false);
         assert_eq!(get(&c, "mode"), "peer");
@@ -210,9 +234,38 @@ mod tests {
             serde_json::json!(["tcp/127.0.0.1:7447"])
         );
         assert!(matches!(
-            zenoh_config(&with(&[], &[])),
+            zenoh_config(&with(&[], &[]), "h"),
             Err(BridgeError::NoEndpoint)
         ));
+    }
+
+    #[test]
+    fn remote_control_is_refused_on_anything_but_tls() {
+        let mut cfg = with(&["tcp/127.0.0.1:7447"], &[]);
+        cfg.remote_control = Some(RemoteControl {
+            allow_cn: vec!["op1".into()],
+        });
+        let e = zenoh_config(&cfg, "h").unwrap_err();
+        assert!(matches!(e, BridgeError::RemoteNoTlsFiles), "{e}");
+        cfg.tls = Some(TlsFiles {
+            ca: "ca.pem".into(),
+            cert: "c.pem".into(),
+            key: "k.pem".into(),
+        });
+        let e = zenoh_config(&cfg, "h").unwrap_err();
+        assert!(
+            matches!(&e, BridgeError::RemoteNeedsTls { endpoint } if endpoint == "tcp/127.0.0.1:7447"),
+            "{e}"
+        );
+        // A TLS listener but a plain TCP connection: refused all the same.
+        cfg.listen = vec!["tls/127.0.0.1:7447".into()];
+        cfg.connect = vec!["tcp/10.0.0.9:7447".into()];
+        let e = zenoh_config(&cfg, "h").unwrap_err();
+        assert!(matches!(e, BridgeError::RemoteNeedsTls { .. }), "{e}");
+        cfg.connect.clear();
+        cfg.remote_control = Some(RemoteControl { allow_cn: vec![] });
+        let e = zenoh_config(&cfg, "h").unwrap_err();
+        assert!(matches!(e, BridgeError::RemoteNobodyAllowed), "{e}");
     }
 
     #[test]
@@ -224,7 +277,7 @@ mod tests {
             "tcp/127.0.0.1:99999",
             "tcp/:7447",
         ] {
-            let e = zenoh_config(&with(&[bad], &[])).unwrap_err();
+            let e = zenoh_config(&with(&[bad], &[]), "h").unwrap_err();
             assert!(
                 matches!(
                     e,
@@ -254,7 +307,7 @@ mod tests {
         .unwrap();
         let mut cfg = with(&[], &[]);
         cfg.config_file = Some(file.clone());
-        let c = zenoh_config(&cfg).unwrap();
+        let c = zenoh_config(&cfg, "h").unwrap();
         assert_eq!(get(&c, "mode"), "client");
         assert_eq!(
             get(&c, "scouting/gossip/enabled"),
@@ -268,7 +321,7 @@ mod tests {
         );
         cfg.mode = Some(Mode::Peer);
         cfg.connect = vec!["tcp/127.0.0.1:7001".into()];
-        let c = zenoh_config(&cfg).unwrap();
+        let c = zenoh_config(&cfg, "h").unwrap();
         assert_eq!(get(&c, "mode"), "peer", "the flag wins");
         assert_eq!(
             get(&c, "connect/endpoints"),
@@ -276,10 +329,10 @@ mod tests {
         );
 
         std::fs::write(&file, "{ mode: ").unwrap();
-        let e = zenoh_config(&cfg).unwrap_err();
+        let e = zenoh_config(&cfg, "h").unwrap_err();
         assert!(matches!(e, BridgeError::ConfigInvalid { .. }), "{e}");
         cfg.config_file = Some(dir.join("absent.json5"));
-        let e = zenoh_config(&cfg).unwrap_err();
+        let e = zenoh_config(&cfg, "h").unwrap_err();
         assert!(matches!(e, BridgeError::ConfigRead { .. }), "{e}");
         let _ = std::fs::remove_dir_all(&dir);
     }

@@ -600,7 +600,8 @@ struct Versioned {
     version: u32,
 }
 
-fn decode_json<T: for<'de> Deserialize<'de>>(
+/// Decodes a JSON document `what` of [`JSON_VERSION`] (its version checked first).
+pub fn decode_json<T: for<'de> Deserialize<'de>>(
     what: &'static str,
     b: &[u8],
 ) -> Result<T, DecodeError> {

@@ -45,6 +45,27 @@ pub enum BridgeError {
     /// A host or arm name that cannot be a key-expression chunk.
     #[error(transparent)]
     Name(#[from] NameError),
+    /// `--remote-control` with an endpoint that is not TLS.
+    #[error("remote control runs over TLS only: endpoint `{endpoint}` is not tls/ADDR:PORT (remote control is refused on it; without --remote-control the bridge only publishes)")]
+    RemoteNeedsTls { endpoint: String },
+    /// `--remote-control` without the TLS files.
+    #[error("--remote-control needs --tls-ca, --tls-cert and --tls-key (mutual TLS: every peer proves a certificate this CA signed)")]
+    RemoteNoTlsFiles,
+    /// `--remote-control` naming nobody.
+    #[error("--remote-control needs at least one --allow-cn NAME: the certificate common names that may send requests")]
+    RemoteNobodyAllowed,
+    /// An `--allow-cn` name that cannot be a key chunk.
+    #[error("--allow-cn `{name}`: a common name here is letters, digits, `.`, `_` and `-` (it is the last chunk of the request's key)")]
+    RemoteBadName { name: String },
+    /// `--remote-control` with a `--config` file that sets its own access control.
+    #[error("--remote-control writes the zenoh access control itself; remove `access_control` from the --config file")]
+    RemoteAclInFile,
+    /// A TLS file that cannot be used.
+    #[error("{0}")]
+    Tls(String),
+    /// The remote-control queryable of an arm could not be declared.
+    #[error("cannot declare the zenoh queryable {key}: {reason}")]
+    Queryable { key: String, reason: String },
     /// SIGINT/SIGTERM could not be caught.
     #[error("cannot install the signal handlers: {0}")]
     Signals(String),

@@ -8,6 +8,8 @@ pub mod config;
 pub mod decimate;
 pub mod encoding;
 pub mod error;
+pub mod remote;
+pub mod remote_server;
 pub mod run;
 
 pub use error::BridgeError;

@@ -35,7 +35,7 @@ pub fn host_name(cfg: &BridgeConfig) -> Result<String, BridgeError> {
 /// Runs the bridge until `stop` is raised.
 pub fn run(cfg: &BridgeConfig, stop: &armloop_rt::TerminationFlag) -> Result<(), BridgeError> {
     let host = host_name(cfg)?;
-    let config = zenoh_config(cfg)?;
+    let config = zenoh_config(cfg, &host)?;
     let session = zenoh::open(config).wait().map_err(|e| BridgeError::Open {
         reason: one_line(e),
     })?;
@@ -50,8 +50,12 @@ pub fn run(cfg: &BridgeConfig, stop: &armloop_rt::TerminationFlag) -> Result<(),
             reason: e.to_string(),
         })?;
     eprintln!(
-        "armloop bridge: host {host}, telemetry {}, publishing under armloop/{host}/",
-        cfg.rate.describe()
+        "armloop bridge: host {host}, telemetry {}, publishing under armloop/{host}/{}",
+        cfg.rate.describe(),
+        match &cfg.remote_control {
+            None => ", remote control off".to_string(),
+            Some(rc) => format!(", remote control over TLS for {}", rc.allow_cn.join(", ")),
+        }
     );
     let mut arms: BTreeMap<String, ArmLink> = BTreeMap::new();
     // The last error of an arm that could not be bridged: said once, tried again each rescan.
@@ -108,7 +112,7 @@ fn rescan(
         if arms.contains_key(arm) {
             continue;
         }
-        match ArmLink::open(session, host, arm, cfg.rate) {
+        match ArmLink::open(session, host, arm, cfg.rate, cfg.remote_control.is_some()) {
             Ok(link) => {
                 eprintln!("armloop bridge: arm {arm} bridged");
                 refused.remove(arm);

@@ -34,6 +34,25 @@ pub enum FleetError {
         waited_s: f64,
         seen: String,
     },
+    /// A TLS file (or the TLS flags together) that cannot be used.
+    #[error("TLS {file}: {reason}")]
+    Tls { file: String, reason: String },
+    /// A remote request over an endpoint that is not TLS.
+    #[error("remote control runs over TLS only: `{endpoint}` is not a tls/ADDR:PORT endpoint")]
+    NotTls { endpoint: String },
+    /// A remote request without the TLS files.
+    #[error("remote control needs --tls-ca, --tls-cert and --tls-key (the certificate's CN is who asks)")]
+    NoTlsFiles,
+    /// A remote request the bridge did not answer.
+    #[error("no answer from {target} within {waited_s} s: its bridge serves no remote control (`armloop bridge --remote-control`), or certificate CN `{cn}` is not allowed there (--allow-cn)")]
+    NoAnswer {
+        target: String,
+        waited_s: f64,
+        cn: String,
+    },
+    /// The bridge answered with an error.
+    #[error("{target}: {reason}")]
+    Refused { target: String, reason: String },
     /// `HOST/ARM` or `ARM` is not a valid name.
     #[error("`{given}` is not an arm: {reason}")]
     BadArm { given: String, reason: String },

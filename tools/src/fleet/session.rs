@@ -2,6 +2,7 @@
 //! makes, so that no traffic goes anywhere but the endpoint the user named.
 
 use super::error::FleetError;
+use super::tls::TlsFiles;
 use std::time::Duration;
 use zenoh::Wait;
 
@@ -11,8 +12,13 @@ use zenoh::Wait;
 pub const CONNECT_TIMEOUT: Duration = Duration::from_secs(5);
 
 /// The configuration of a client session to `endpoint` alone: client mode, multicast and
-/// gossip scouting off, one connection attempt retried until `timeout`, then an error.
-pub fn client_config(endpoint: &str, timeout: Duration) -> Result<zenoh::Config, FleetError> {
+/// gossip scouting off, one connection attempt retried until `timeout`, then an error; with
+/// `tls`, this side's certificate for a `tls/` endpoint (mutual TLS).
+pub fn client_config(
+    endpoint: &str,
+    timeout: Duration,
+    tls: Option<&TlsFiles>,
+) -> Result<zenoh::Config, FleetError> {
     let bad = |e: zenoh::Error| FleetError::BadEndpoint {
         endpoint: endpoint.to_string(),
         reason: e.to_string(),
@@ -35,12 +41,20 @@ pub fn client_config(endpoint: &str, timeout: Duration) -> Result<zenoh::Config,
         .map_err(bad)?;
     // A remote view serves nothing to others.
     c.insert_json5("listen/endpoints", "[]").map_err(bad)?;
+    if let Some(t) = tls {
+        t.check()?;
+        t.apply(&mut c)?;
+    }
     Ok(c)
 }
 
 /// Opens a client session to `endpoint`; an unreachable one is an error after `timeout`.
-pub fn open_client(endpoint: &str, timeout: Duration) -> Result<zenoh::Session, FleetError> {
-    let config = client_config(endpoint, timeout)?;
+pub fn open_client(
+    endpoint: &str,
+    timeout: Duration,
+    tls: Option<&TlsFiles>,
+) -> Result<zenoh::Session, FleetError> {
+    let config = client_config(endpoint, timeout, tls)?;
     zenoh::open(config)
         .wait()
         .map_err(|e| FleetError::Unreachable {
@@ -56,17 +70,17 @@ mod tests {
 
     #[test]
     fn the_config_names_only_the_endpoint_and_scouts_nothing() {
-        let c = client_config("tcp/10.77.1.1:7447", CONNECT_TIMEOUT).unwrap();
+        let c = client_config("tcp/10.77.1.1:7447", CONNECT_TIMEOUT, None).unwrap();
         let text = format!("{c}");
         assert!(text.contains("tcp/10.77.1.1:7447"), "{text}");
-        let c = client_config("not an endpoint", CONNECT_TIMEOUT);
+        let c = client_config("not an endpoint", CONNECT_TIMEOUT, None);
         assert!(c.is_err(), "a malformed endpoint is refused");
     }
 
     #[test]
     fn an_endpoint_nobody_listens_on_is_a_clear_error() {
         // Port 9 on the loopback: nothing listens there; the refusal is immediate.
-        let e = open_client("tcp/127.0.0.1:9", Duration::from_millis(500)).unwrap_err();
+        let e = open_client("tcp/127.0.0.1:9", Duration::from_millis(500), None).unwrap_err();
         assert!(
             e.to_string()
                 .starts_with("cannot reach tcp/127.0.0.1:9 within 0.5 s"),

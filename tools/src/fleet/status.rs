@@ -6,6 +6,7 @@
 use super::arms::{ArmId, Discovery};
 use super::error::FleetError;
 use super::session;
+use super::tls::TlsFiles;
 use crate::bridge::encoding::{ArmSummary, WireStatus};
 use std::time::Duration;
 
@@ -70,9 +71,9 @@ pub fn render(d: &Discovery, arms: &[ArmId]) -> String {
     out
 }
 
-/// Connects, waits for the arms, returns the listing.
-pub fn collect(endpoint: &str) -> Result<String, FleetError> {
-    let session = session::open_client(endpoint, session::CONNECT_TIMEOUT)?;
+/// Connects (with `tls`, as that certificate), waits for the arms, returns the listing.
+pub fn collect(endpoint: &str, tls: Option<&TlsFiles>) -> Result<String, FleetError> {
+    let session = session::open_client(endpoint, session::CONNECT_TIMEOUT, tls)?;
     let mut d = Discovery::new(&session, endpoint)?;
     let (_, found) = d.wait_for(ARM_WAIT, |arms| !arms.is_empty());
     if !found {
@@ -98,8 +99,8 @@ pub fn collect(endpoint: &str) -> Result<String, FleetError> {
 }
 
 /// `armloop status --zenoh ENDPOINT`: exit 0 with the listing, 1 with one line on stderr.
-pub fn command(endpoint: &str) -> std::process::ExitCode {
-    match collect(endpoint) {
+pub fn command(endpoint: &str, tls: Option<&TlsFiles>) -> std::process::ExitCode {
+    match collect(endpoint, tls) {
         Ok(text) => {
             print!("{text}");
             std::process::ExitCode::SUCCESS

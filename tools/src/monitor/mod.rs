@@ -20,10 +20,15 @@ pub use error::MonitorError;
 
 /// `armloop monitor`: the terminal UI, or with `once` the JSON snapshot; of this host's arms,
 /// or with `zenoh` of every arm the bridge at that endpoint reaches.
-pub fn command(arm: Option<&str>, once: bool, zenoh: Option<&str>) -> std::process::ExitCode {
+pub fn command(
+    arm: Option<&str>,
+    once: bool,
+    zenoh: Option<&str>,
+    tls: Option<&crate::fleet::TlsFiles>,
+) -> std::process::ExitCode {
     let source = match zenoh {
         None => source::Source::Local,
-        Some(endpoint) => match zenoh_feed::ZenohSource::connect(endpoint) {
+        Some(endpoint) => match zenoh_feed::ZenohSource::connect(endpoint, tls) {
             Ok(z) => source::Source::Zenoh(Box::new(z)),
             Err(e) => {
                 eprintln!("armloop monitor: {e}");

@@ -8,7 +8,7 @@ use super::arm_view::{ArmView, EventView, StatusView};
 use super::error::MonitorError;
 use crate::bridge::encoding::{self as wire, Stream, WireStatus};
 use crate::fleet::arms::{labels, ArmId, ArmWanted, Discovery};
-use crate::fleet::{session, FleetError};
+use crate::fleet::{session, FleetError, TlsFiles};
 use std::time::Duration;
 use zenoh::handlers::{RingChannel, RingChannelHandler};
 use zenoh::pubsub::Subscriber;
@@ -33,9 +33,10 @@ pub struct ZenohSource {
 
 impl ZenohSource {
     /// Opens a client session to `endpoint` and subscribes to the fleet's status, summaries
-    /// and events; an endpoint not reached within [`session::CONNECT_TIMEOUT`] is an error.
-    pub fn connect(endpoint: &str) -> Result<Self, MonitorError> {
-        let session = session::open_client(endpoint, session::CONNECT_TIMEOUT)?;
+    /// and events (with `tls`, as that certificate); an endpoint not reached within
+    /// [`session::CONNECT_TIMEOUT`] is an error.
+    pub fn connect(endpoint: &str, tls: Option<&TlsFiles>) -> Result<Self, MonitorError> {
+        let session = session::open_client(endpoint, session::CONNECT_TIMEOUT, tls)?;
         let discovery = Discovery::new(&session, endpoint)?;
         Ok(Self {
             session,

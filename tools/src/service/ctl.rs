@@ -2,6 +2,9 @@
 //! the exit code is non-zero for a refused request.
 
 use crate::error::ToolError;
+use ipc_types::iceoryx2::node::Node;
+use ipc_types::iceoryx2::port::client::Client;
+use ipc_types::iceoryx2::prelude::ipc;
 use ipc_types::{
     create_node, open_control, ControlRequest, ControlResponse, RequestKind, ServiceState, Text,
 };
@@ -9,7 +12,7 @@ use std::time::{Duration, Instant};
 
 /// How long a request waits for its answer. The controller answers within its poll period
 /// plus one cycle; a `start` also builds and checks the trajectory (a few ms to ~100 ms).
-const ANSWER_TIMEOUT: Duration = Duration::from_secs(5);
+pub const ANSWER_TIMEOUT: Duration = Duration::from_secs(5);
 
 /// The answer, decoded.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -37,13 +40,14 @@ impl Answer {
     }
 }
 
-/// Sends `request` (with `trajectory` and `law` for `start`) to `arm`'s controller.
-pub fn request(
-    arm: &str,
+/// The request `request` (with `trajectory` and `law` for `start`) from `origin` (empty for a
+/// tool on this host): its name checked, its arguments checked to fit the frame.
+pub fn build_request(
     request: &str,
-    trajectory: Option<&str>,
-    law: Option<&str>,
-) -> Result<Answer, ToolError> {
+    trajectory: Option<String>,
+    law: Option<String>,
+    origin: &str,
+) -> Result<ControlRequest, ToolError> {
     let kind = RequestKind::parse(request).ok_or_else(|| ToolError::BadFlag {
         flag: "REQUEST",
         reason: format!("`{request}` is not a request: use status, start, hold, stop or rearm"),
@@ -58,6 +62,92 @@ pub fn request(
     let mut r = ControlRequest::new(kind);
     r.header.sequence = 1;
     r.header.sender_pid = std::process::id();
+    let fits = |what: &'static str, s: &str, max: usize| {
+        if s.len() < max {
+            Ok(())
+        } else {
+            Err(ToolError::BadFlag {
+                flag: what,
+                reason: format!(
+                    "`{s}` is {} bytes; a request carries at most {}",
+                    s.len(),
+                    max - 1
+                ),
+            })
+        }
+    };
+    if let Some(t) = trajectory {
+        fits("TRAJECTORY", &t, ipc_types::ARG_BYTES)?;
+        r.trajectory = Text::new(&t);
+    }
+    if let Some(l) = law {
+        fits("--law", &l, ipc_types::ARG_BYTES)?;
+        r.law = Text::new(&l);
+    }
+    // An origin is cut to fit rather than refused: it names the asker in the event log.
+    r.origin = Text::new(origin);
+    Ok(r)
+}
+
+/// A client of one arm's `hil/<arm>/control`.
+pub struct ControlClient {
+    arm: String,
+    client: Client<ipc::Service, ControlRequest, (), ControlResponse, ()>,
+    _node: Node<ipc::Service>,
+}
+
+impl ControlClient {
+    /// Opens `arm`'s control service as a client, on a node of `role`.
+    pub fn open_as(role: &str, arm: &str) -> Result<Self, ToolError> {
+        let node = create_node(role, arm)?;
+        let service = open_control(&node, arm, false)?;
+        let client = service
+            .client_builder()
+            .create()
+            .map_err(|e| ctl_error(arm, format!("cannot create a client: {e:?}")))?;
+        Ok(Self {
+            arm: arm.to_string(),
+            client,
+            _node: node,
+        })
+    }
+
+    /// Sends `r` and waits up to [`ANSWER_TIMEOUT`] for its answer.
+    pub fn ask(&self, r: ControlRequest) -> Result<Answer, ToolError> {
+        let arm = self.arm.as_str();
+        let pending = self
+            .client
+            .send_copy(r)
+            .map_err(|e| ctl_error(arm, format!("cannot send the request: {e:?}")))?;
+        let start = Instant::now();
+        loop {
+            match pending.receive() {
+                Ok(Some(resp)) => return decode(arm, resp.payload()),
+                Ok(None) => {}
+                Err(e) => return Err(ctl_error(arm, format!("no answer: {e:?}"))),
+            }
+            if start.elapsed() > ANSWER_TIMEOUT {
+                return Err(ctl_error(
+                    arm,
+                    format!(
+                        "no answer within {} s ({} server(s) connected)",
+                        ANSWER_TIMEOUT.as_secs(),
+                        pending.number_of_server_connections()
+                    ),
+                ));
+            }
+            std::thread::sleep(Duration::from_millis(1));
+        }
+    }
+}
+
+/// Sends `request` (with `trajectory` and `law` for `start`) to `arm`'s controller.
+pub fn request(
+    arm: &str,
+    request: &str,
+    trajectory: Option<&str>,
+    law: Option<&str>,
+) -> Result<Answer, ToolError> {
     // The daemon's working directory is not ours: a file is sent by its absolute path.
     let absolute = |s: &str| {
         std::fs::canonicalize(s)
@@ -66,54 +156,8 @@ pub fn request(
             .map(|p| p.display().to_string())
             .unwrap_or_else(|| s.to_string())
     };
-    let fits = |what: &'static str, s: String| {
-        if s.len() < ipc_types::ARG_BYTES {
-            Ok(Text::new(&s))
-        } else {
-            Err(ToolError::BadFlag {
-                flag: what,
-                reason: format!(
-                    "`{s}` is {} bytes; a request carries at most {}",
-                    s.len(),
-                    ipc_types::ARG_BYTES - 1
-                ),
-            })
-        }
-    };
-    if let Some(t) = trajectory {
-        r.trajectory = fits("TRAJECTORY", absolute(t))?;
-    }
-    if let Some(l) = law {
-        r.law = fits("--law", absolute(l))?;
-    }
-    let node = create_node("armloop-ctl", arm)?;
-    let service = open_control(&node, arm, false)?;
-    let client = service
-        .client_builder()
-        .create()
-        .map_err(|e| ctl_error(arm, format!("cannot create a client: {e:?}")))?;
-    let pending = client
-        .send_copy(r)
-        .map_err(|e| ctl_error(arm, format!("cannot send the request: {e:?}")))?;
-    let start = Instant::now();
-    loop {
-        match pending.receive() {
-            Ok(Some(resp)) => return decode(arm, resp.payload()),
-            Ok(None) => {}
-            Err(e) => return Err(ctl_error(arm, format!("no answer: {e:?}"))),
-        }
-        if start.elapsed() > ANSWER_TIMEOUT {
-            return Err(ctl_error(
-                arm,
-                format!(
-                    "no answer within {} s ({} server(s) connected)",
-                    ANSWER_TIMEOUT.as_secs(),
-                    pending.number_of_server_connections()
-                ),
-            ));
-        }
-        std::thread::sleep(Duration::from_millis(1));
-    }
+    let r = build_request(request, trajectory.map(absolute), law.map(absolute), "")?;
+    ControlClient::open_as("armloop-ctl", arm)?.ask(r)
 }
 
 fn decode(arm: &str, r: &ControlResponse) -> Result<Answer, ToolError> {
