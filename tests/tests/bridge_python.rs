@@ -6,9 +6,10 @@
 //! decoded event. Bad endpoints, an unreadable config and a port in use stop the bridge at
 //! start with one line each.
 
+use armloop_tests::service::{output_text, ArmUp};
 use armloop_tests::{armloop, bin, binaries, scratch, serial, tolerant_of_host_stalls};
 use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Child, Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
@@ -49,30 +50,6 @@ impl Drop for Proc {
             self.terminate();
         }
     }
-}
-
-/// The arm, brought down however the test ends.
-struct Up(PathBuf);
-
-impl Drop for Up {
-    fn drop(&mut self) {
-        let _ = armloop(&["down", ARM]);
-        for name in ["controller", "plant-emulator"] {
-            if let Ok(pid) = std::fs::read_to_string(self.0.join(format!("{name}.pid"))) {
-                if let Ok(pid) = pid.trim().parse::<u32>() {
-                    armloop_tests::kill(pid, libc::SIGKILL);
-                }
-            }
-        }
-    }
-}
-
-fn text(out: &Output) -> String {
-    format!(
-        "{}{}",
-        String::from_utf8_lossy(&out.stdout),
-        String::from_utf8_lossy(&out.stderr)
-    )
 }
 
 /// A loopback TCP port nobody listens on now.
@@ -174,8 +151,12 @@ fn the_python_subscriber_decodes_the_runs_own_telemetry_and_its_events() {
         "--out",
         run.to_str().unwrap(),
     ]);
-    let up = Up(run.clone());
-    assert!(out.status.success(), "armloop up failed: {}", text(&out));
+    let up = ArmUp::new(ARM, &run);
+    assert!(
+        out.status.success(),
+        "armloop up failed: {}",
+        output_text(&out)
+    );
 
     let endpoint = format!("tcp/127.0.0.1:{}", free_port());
     let bridge_log = dir.join("bridge.log");
@@ -216,7 +197,7 @@ fn the_python_subscriber_decodes_the_runs_own_telemetry_and_its_events() {
 
     for request in ["hold", "stop"] {
         let out = armloop(&["ctl", ARM, request]);
-        assert!(out.status.success(), "ctl {request}: {}", text(&out));
+        assert!(out.status.success(), "ctl {request}: {}", output_text(&out));
     }
     let stop_event = || {
         lines(&events)
@@ -253,7 +234,7 @@ fn the_python_subscriber_decodes_the_runs_own_telemetry_and_its_events() {
         "the subscriber did not end cleanly"
     );
     let out = armloop(&["down", ARM]);
-    assert!(out.status.success(), "armloop down: {}", text(&out));
+    assert!(out.status.success(), "armloop down: {}", output_text(&out));
     drop(up);
     assert_eq!(
         bridge.terminate(),

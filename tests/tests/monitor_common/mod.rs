@@ -5,6 +5,7 @@
 
 #![allow(dead_code)]
 
+use armloop_tests::service::{output_text, ArmUp};
 use armloop_tests::{armloop, bin, binaries, scratch, tolerant_of_host_stalls};
 use ipc_types::iceoryx2::port::subscriber::Subscriber;
 use ipc_types::iceoryx2::prelude::ipc;
@@ -12,7 +13,7 @@ use ipc_types::{create_node, open_service, SensorFrame, StatusFrame, TelemetryFr
 use std::io::{Read, Write};
 use std::os::fd::{FromRawFd, RawFd};
 use std::os::unix::process::CommandExt;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Child, Command, Stdio};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
@@ -25,25 +26,9 @@ pub const TIMEOUT: Duration = Duration::from_secs(30);
 pub const ROWS: u16 = 40;
 pub const COLS: u16 = 140;
 
-/// A service-mode arm, brought down however the test ends.
-pub struct Up(PathBuf);
-
-impl Drop for Up {
-    fn drop(&mut self) {
-        let _ = armloop(&["down", ARM]);
-        for name in ["controller", "plant-emulator"] {
-            if let Ok(pid) = std::fs::read_to_string(self.0.join(format!("{name}.pid"))) {
-                if let Ok(pid) = pid.trim().parse::<u32>() {
-                    armloop_tests::kill(pid, libc::SIGKILL);
-                }
-            }
-        }
-    }
-}
-
 /// `armloop up` of the default scenario, tolerant of this host's stalls (a stall must not
 /// latch a fault the test did not ask for), in a scratch folder named `name`.
-pub fn up(name: &str) -> Up {
+pub fn up(name: &str) -> ArmUp {
     let dir = scratch(name);
     let text = std::fs::read_to_string(
         Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios/default.toml"),
@@ -59,11 +44,11 @@ pub fn up(name: &str) -> Up {
         "--out",
         run.to_str().unwrap(),
     ]);
-    let guard = Up(run);
+    let guard = ArmUp::new(ARM, run);
     assert!(
         out.status.success(),
         "armloop up failed: {}",
-        String::from_utf8_lossy(&out.stderr)
+        output_text(&out)
     );
     guard
 }
@@ -73,11 +58,7 @@ pub fn ctl(args: &[&str]) -> String {
     let mut all = vec!["ctl", ARM];
     all.extend_from_slice(args);
     let out = armloop(&all);
-    let text = format!(
-        "{}{}",
-        String::from_utf8_lossy(&out.stdout),
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let text = output_text(&out);
     assert!(out.status.success(), "armloop ctl {args:?} failed: {text}");
     text
 }
