@@ -25,7 +25,21 @@ pub fn binaries() -> &'static Path {
     static DIR: OnceLock<PathBuf> = OnceLock::new();
     DIR.get_or_init(|| {
         let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
-        let status = Command::new(cargo)
+        let mut build = Command::new(cargo);
+        // The variables cargo sets for a test process are not the outer build's: build
+        // scripts watch some of them (ring's `rerun-if-env-changed` names CARGO_MANIFEST_DIR,
+        // CARGO_PKG_NAME, OUT_DIR, ...), so passed on they made this build rerun ring's and
+        // recompile everything above it (zenoh, the workspace, every test binary) once per
+        // test run, and the next outer build do it again.
+        for (name, _) in std::env::vars_os() {
+            let n = name.to_string_lossy();
+            if TEST_RUN_VARS.contains(&n.as_ref())
+                || TEST_RUN_PREFIXES.iter().any(|p| n.starts_with(p))
+            {
+                build.env_remove(&name);
+            }
+        }
+        let status = build
             .current_dir(workspace_root())
             .args([
                 "build",
@@ -41,6 +55,21 @@ pub fn binaries() -> &'static Path {
         target_dir().join("release")
     })
 }
+
+/// Variables cargo sets for the test process it runs (the Cargo Book, "Environment variables
+/// Cargo sets for crates" and "... for build scripts"), removed from the nested build's
+/// environment so that it is the one an outer `cargo build` or `cargo test` sees.
+const TEST_RUN_VARS: [&str; 8] = [
+    "CARGO_MANIFEST_DIR",
+    "CARGO_MANIFEST_PATH",
+    "CARGO_MANIFEST_LINKS",
+    "CARGO_CRATE_NAME",
+    "CARGO_BIN_NAME",
+    "CARGO_PRIMARY_PACKAGE",
+    "CARGO_TARGET_TMPDIR",
+    "OUT_DIR",
+];
+const TEST_RUN_PREFIXES: [&str; 3] = ["CARGO_PKG_", "CARGO_CFG_", "CARGO_BIN_EXE_"];
 
 /// Path of one built binary.
 pub fn bin(name: &str) -> PathBuf {

@@ -40,9 +40,7 @@ pub fn control_key(host: &str, arm: &str, cn: &str) -> Result<String, NameError>
 
 /// The requester's name: the last chunk of a request key under `armloop/<host>/<arm>/control/`.
 pub fn requester(key: &str) -> Option<&str> {
-    let mut chunks = key.rsplitn(2, '/');
-    let cn = chunks.next()?;
-    let rest = chunks.next()?;
+    let (rest, cn) = key.rsplit_once('/')?;
     (rest.ends_with(&format!("/{CONTROL}")) && host_name_ok(cn)).then_some(cn)
 }
 
