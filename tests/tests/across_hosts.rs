@@ -8,8 +8,9 @@
 //! state, its telemetry at the configured rate, and the event of a fault injected on A
 //! (A's plant killed) within 1 s of the kill.
 //!
-//! Needs root (network and mount namespaces), `ip`, `unshare` and `nsenter`; every wait has a
-//! deadline and every process is ended, and the namespaces removed, however the test ends.
+//! Needs root (network and mount namespaces; ignored for a normal user), `ip` (installed from
+//! Debian's iproute2 when missing), `unshare` and `nsenter`; every wait has a deadline and
+//! every process is ended, and the namespaces removed, however the test ends.
 
 use armloop_tests::service::output_text;
 use armloop_tests::{bin, binaries, kill, scratch, serial, tolerant_of_host_stalls};
@@ -239,13 +240,20 @@ fn wait_until(what: &str, logs: &[&Path], mut done: impl FnMut() -> bool) {
 }
 
 #[test]
+#[cfg_attr(
+    not(armloop_root),
+    ignore = "needs root: makes network, mount and UTS namespaces"
+)]
 fn host_b_sees_host_as_arm_its_telemetry_rate_and_a_fault_within_a_second() {
     let _serial = serial();
-    assert_eq!(
-        unsafe { libc::geteuid() },
-        0,
-        "this test makes network and mount namespaces: run it as root"
-    );
+    // `ip` (iproute2) is not on every fresh machine; unshare and nsenter are util-linux's.
+    armloop_testenv::apt::ensure("the two-host test's network namespaces", "iproute2", || {
+        Command::new("ip")
+            .arg("-V")
+            .output()
+            .is_ok_and(|o| o.status.success())
+    })
+    .unwrap_or_else(|e| panic!("{e}"));
     let py = armloop_testenv::require_python();
     let dir = scratch("across_hosts");
     let hosts = Hosts::create();

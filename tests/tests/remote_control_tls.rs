@@ -1,6 +1,6 @@
 //! Issue 14's remote control, with the real binaries on one host: a service-mode arm, `armloop
 //! bridge` and `armloop ctl --zenoh` over loopback, with certificates the test makes with the
-//! `openssl` CLI (a CA, the bridge's, an allowed operator's `op1` and an `intruder`'s, all
+//! `openssl` CLI (installed from Debian's package when missing and root; a CA, the bridge's, an allowed operator's `op1` and an `intruder`'s, all
 //! signed by that CA).
 //!
 //! Refused without TLS: the bridge will not serve remote control on a `tcp/` endpoint, nor
@@ -216,6 +216,13 @@ fn phase(t0: Instant, what: &str) {
 fn remote_control_is_tls_only_allowed_names_only_and_every_request_is_logged_with_its_origin() {
     let _serial = serial();
     let t0 = Instant::now();
+    armloop_testenv::apt::ensure("the test's certificates", "openssl", || {
+        Command::new("openssl")
+            .arg("version")
+            .output()
+            .is_ok_and(|o| o.status.success())
+    })
+    .unwrap_or_else(|e| panic!("{e}"));
     let dir = scratch("remote_control_tls");
     make_certificates(&dir, &["bridge", "op1", "intruder"]);
     phase(t0, "certificates made");
