@@ -146,7 +146,7 @@ mod tests {
         }
         let files = r.finish().unwrap();
         let data = read_hlog(&files[0]).unwrap();
-        assert_eq!(data.tag.as_deref(), Some("wakeup_latency"));
+        assert_eq!(data.tag, None, "one figure per file: untagged");
         assert!(data.start_time_s.unwrap() > 1.6e9);
         let counts: Vec<u64> = data.intervals.iter().map(|i| i.count).collect();
         assert_eq!(counts, vec![1_000, 1_000, 500]);

@@ -14,7 +14,7 @@ use crate::error::RtError;
 use crate::histogram::MAX_TRACKABLE_NS;
 use crate::rotation::{RotatingFile, RotationPolicy};
 use crate::NS_PER_S;
-use hdrhistogram::serialization::interval_log::{IntervalLogWriterBuilder, Tag};
+use hdrhistogram::serialization::interval_log::IntervalLogWriterBuilder;
 use hdrhistogram::serialization::V2DeflateSerializer;
 use hdrhistogram::Histogram;
 use std::path::{Path, PathBuf};
@@ -179,14 +179,8 @@ impl IntervalRecorder {
             file: path.display().to_string(),
             reason: e.to_string(),
         };
-        let line = interval_line(
-            &f.current,
-            &f.name,
-            start_ns,
-            interval_ns,
-            &mut self.serializer,
-        )
-        .map_err(|e| io_err(&e))?;
+        let line = interval_line(&f.current, start_ns, interval_ns, &mut self.serializer)
+            .map_err(|e| io_err(&e))?;
         let now_ns = base_ns + start_ns + interval_ns;
         if f.file.is_none() {
             let header = log_header(&f.name, &self.output.comment, self.base_wall)
@@ -225,11 +219,12 @@ fn log_header(name: &str, comment: &str, base_wall: SystemTime) -> std::io::Resu
     Ok(out)
 }
 
-/// One interval as a log line (`Tag=<name>,<start s>,<length s>,<max ms>,<base64>`), written
-/// by hdrhistogram's own log writer.
+/// One interval as a log line (`<start s>,<length s>,<max ms>,<base64>`), written by
+/// hdrhistogram's own log writer. Untagged: each file holds one figure, named in its header
+/// comment, and HdrHistogram's Java `HistogramLogProcessor` reads only untagged intervals
+/// unless told a tag.
 fn interval_line(
     h: &Histogram<u64>,
-    name: &str,
     start_ns: u64,
     len_ns: u64,
     serializer: &mut V2DeflateSerializer,
@@ -247,7 +242,7 @@ fn interval_line(
             h,
             Duration::from_nanos(start_ns),
             Duration::from_nanos(len_ns),
-            Tag::new(name),
+            None,
         )
         .map_err(|e| e.to_string())?;
     }
@@ -263,6 +258,12 @@ fn interval_line(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The interval lines of a log: everything but its comments and its column header.
+    fn interval_lines(text: &str) -> impl Iterator<Item = &str> {
+        text.lines()
+            .filter(|l| l.starts_with(|c: char| c.is_ascii_digit()))
+    }
 
     #[test]
     fn a_zero_interval_is_refused() {
@@ -311,8 +312,8 @@ mod tests {
             );
             let data = crate::read_hlog(&dir.join(name)).unwrap();
             assert!(!data.intervals.is_empty(), "{name}");
-            for l in text.lines().filter(|l| l.starts_with("Tag=w,")) {
-                let start: f64 = l.split(',').nth(1).unwrap().parse().unwrap();
+            for l in interval_lines(&text) {
+                let start: f64 = l.split(',').next().unwrap().parse().unwrap();
                 starts.push((start * 1e3).round() as u64);
             }
         }
@@ -342,15 +343,11 @@ mod tests {
         assert!(r.record(3, 0, 1).is_err());
         // Three intervals closed so far are already in the file, before the end.
         let early = std::fs::read_to_string(dir.join("a.hlog")).unwrap();
-        assert_eq!(early.lines().filter(|l| l.starts_with("Tag=a,")).count(), 3);
+        assert_eq!(interval_lines(&early).count(), 3);
         let files = r.finish().unwrap();
         assert_eq!(files.len(), 2, "c was never recorded: no file");
         let text = std::fs::read_to_string(dir.join("a.hlog")).unwrap();
-        assert_eq!(
-            text.lines().filter(|l| l.starts_with("Tag=a,")).count(),
-            4,
-            "{text}"
-        );
+        assert_eq!(interval_lines(&text).count(), 4, "{text}");
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }
