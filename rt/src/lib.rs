@@ -27,7 +27,7 @@ mod setup;
 mod signals;
 mod ticker;
 
-pub use clock::{Clock, MonotonicClock, SimulatedClock};
+pub use clock::{thread_cpu_ns, Clock, MonotonicClock, SimulatedClock, WakeClock};
 pub use error::RtError;
 pub use events::{Event, EventLog, EventRecord};
 pub use fault::{DriveEvent, EventKind, EventSource, Fault, GuidanceEvent};
@@ -37,7 +37,7 @@ pub use host::{kernel_preempt_model, HostFacts};
 pub use interval_log::{hlog_file_name, HlogOutput, IntervalRecorder, DEFAULT_INTERVAL_NS};
 pub use panic_guard::{install_panic_guard, panic_message, panicked};
 pub use peer_watch::PeerWatch;
-pub use provenance::{rfc3339_utc, sha256_hex, Provenance};
+pub use provenance::{civil_from_days, rfc3339_utc, sha256_hex, Provenance};
 pub use recent_flags::{RecentFlags, RECENT_FLAGS_WINDOW};
 pub use report_file::write_json_atomic;
 pub use rotation::{RotatingFile, RotationPolicy};
