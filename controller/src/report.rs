@@ -41,6 +41,13 @@ pub struct RtSummary {
     pub pool_allocations_in_loop: u64,
     /// Most pool blocks in use at once.
     pub pool_high_water: u64,
+    /// The loop thread's CPU time over the loop's wall time (fraction of one core); absent
+    /// from reports written before it was measured, and 0 in a service-mode live report.
+    #[serde(default)]
+    pub loop_cpu_share: f64,
+    /// How the loop waited for its releases: "sleep", or "sleep_spin <µs> us".
+    #[serde(default)]
+    pub wake: String,
     pub host: HostFacts,
 }
 

@@ -49,7 +49,8 @@ pub use safety_config::{
 };
 pub use schema::{
     ControllerConfig, PlantConfig, PlantModel, RtSection, SafetyConfig, Scenario, TimingConfig,
-    TrajectoryConfig, TriggerMode, VelocityEstimatorConfig, DEFAULT_COMMAND_TIMEOUT_S,
+    TrajectoryConfig, TriggerMode, VelocityEstimatorConfig, WakeMode, DEFAULT_COMMAND_TIMEOUT_S,
+    MAX_SPIN_US,
 };
 /// The TOML crate the `[law]` table is written in (`Scenario::law` is a `toml::Table`).
 pub use toml;

@@ -91,6 +91,14 @@ pub struct TimingConfig {
     /// What releases a controller cycle: its own timer (default) or each sensor frame.
     #[serde(default)]
     pub trigger: TriggerMode,
+    /// How the controller's timer-mode loop waits for a release: sleep the whole wait
+    /// (default) or sleep, then spin the last `spin_us` (issue 15).
+    #[serde(default)]
+    pub wake: WakeMode,
+    /// `wake = "sleep_spin"`: the spin margin before each release (µs), 1..=100 and at most
+    /// half the period.
+    #[serde(default = "default_spin_us")]
+    pub spin_us: u64,
 }
 
 /// `[timing] trigger`: what releases a controller cycle.
@@ -117,17 +125,57 @@ impl TriggerMode {
     }
 }
 
+/// The largest `[timing] spin_us` (µs): at 1 kHz, 10 % of a core.
+pub const MAX_SPIN_US: u64 = 100;
+
+/// `[timing] wake`: how the controller's timer-mode loop waits for its release.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum WakeMode {
+    /// `clock_nanosleep` to the release: no CPU spent waiting; the wake-up tail is the
+    /// host's timer and scheduler latency.
+    #[default]
+    Sleep,
+    /// `clock_nanosleep` to `spin_us` before the release, then poll CLOCK_MONOTONIC to it:
+    /// the timer's lateness is hidden inside the margin, at the cost of up to
+    /// `spin_us / period_us` of the controller's core (less the sleep's own lateness).
+    SleepSpin,
+}
+
+impl WakeMode {
+    /// "sleep" or "sleep_spin", as the scenario and reports spell it.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Sleep => "sleep",
+            Self::SleepSpin => "sleep_spin",
+        }
+    }
+}
+
 fn default_start_timeout() -> f64 {
     10.0
 }
 fn default_phase() -> f64 {
     0.25
 }
+/// ASSUMPTION (issue 15, not from a paper): half the 100 µs ceiling, 5 % of a core at 1 kHz.
+/// A timer that wakes a FIFO thread later than the margin still shows in the wake-up figures;
+/// a host with such a tail wants a larger margin, up to 100.
+fn default_spin_us() -> u64 {
+    50
+}
 
 impl TimingConfig {
     /// The period in ns.
     pub fn period_ns(&self) -> u64 {
         self.period_us * 1_000
+    }
+    /// The spin margin in ns: `spin_us` with `wake = "sleep_spin"`, 0 with `wake = "sleep"`.
+    pub fn spin_ns(&self) -> u64 {
+        match self.wake {
+            WakeMode::Sleep => 0,
+            WakeMode::SleepSpin => self.spin_us * 1_000,
+        }
     }
     /// The deadline budget in ns.
     pub fn deadline_budget_ns(&self) -> u64 {

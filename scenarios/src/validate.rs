@@ -8,7 +8,7 @@ use crate::angle_frame::AngleFrame;
 use crate::builtin::{builtin_arm, builtin_scenario};
 use crate::checks::invalid;
 use crate::error::ScenarioError;
-use crate::schema::{Scenario, TimingConfig, TrajectoryConfig};
+use crate::schema::{Scenario, TimingConfig, TrajectoryConfig, TriggerMode, WakeMode, MAX_SPIN_US};
 use arm_model::ArmParams;
 use arm_model::{frame_b_to_a, Vec2};
 use std::path::Path;
@@ -237,6 +237,28 @@ fn validate_timing(t: &TimingConfig, file: &str) -> Result<(), ScenarioError> {
             "must be in [0, 1)",
         ));
     }
+    // Half the period at most: the spin's share of the core stays at or below 50 %, leaving
+    // the cycle, the other threads and RT throttling (sched_rt_runtime_us) their room. Checked
+    // with `wake = "sleep"` too, so that a mistyped margin is refused before it is switched on.
+    if t.spin_us == 0 || t.spin_us > MAX_SPIN_US || 2 * t.spin_us > t.period_us {
+        return Err(invalid(
+            file,
+            "timing.spin_us",
+            t.spin_us,
+            &format!(
+                "must be 1..={MAX_SPIN_US} µs and at most half of period_us ({})",
+                t.period_us
+            ),
+        ));
+    }
+    if t.wake == WakeMode::SleepSpin && t.trigger == TriggerMode::Sensor {
+        return Err(invalid(
+            file,
+            "timing.wake",
+            "\"sleep_spin\"",
+            "needs trigger = \"timer\": in sensor mode each sensor frame wakes the loop, there is no release time to spin to",
+        ));
+    }
     Ok(())
 }
 
@@ -270,9 +292,7 @@ mod tests {
     }
 
     fn with(replace: &str, by: &str) -> Result<Scenario, ScenarioError> {
-        let text = crate::builtin_scenario("default").unwrap();
-        assert!(text.contains(replace), "default.toml has no `{replace}`");
-        Scenario::from_toml_str(&text.replacen(replace, by, 1), "bad.toml", Path::new("."))
+        edited(&[(replace, by)])
     }
 
     #[test]
@@ -284,6 +304,48 @@ mod tests {
             e.contains("bad.toml") && e.contains("timing.period_us"),
             "{e}"
         );
+    }
+
+    /// The default scenario with each `(from, to)` replaced once.
+    fn edited(edits: &[(&str, &str)]) -> Result<Scenario, ScenarioError> {
+        let mut text = crate::builtin_scenario("default").unwrap().to_string();
+        for (from, to) in edits {
+            assert!(text.contains(from), "default.toml has no `{from}`");
+            text = text.replacen(from, to, 1);
+        }
+        Scenario::from_toml_str(&text, "bad.toml", Path::new("."))
+    }
+
+    #[test]
+    fn sleep_spin_is_read_and_its_margin_bounded() {
+        const SPIN: (&str, &str) = ("wake = \"sleep\"", "wake = \"sleep_spin\"");
+        let s = edited(&[SPIN]).unwrap();
+        assert_eq!(s.timing.wake, WakeMode::SleepSpin);
+        assert_eq!(s.timing.spin_ns(), 50_000);
+        assert_eq!(Scenario::builtin("default").unwrap().timing.spin_ns(), 0);
+        for bad in ["spin_us = 0", "spin_us = 101"] {
+            let e = edited(&[SPIN, ("spin_us = 50", bad)])
+                .unwrap_err()
+                .to_string();
+            assert!(e.contains("timing.spin_us") && e.contains("1..=100"), "{e}");
+        }
+        let e = edited(&[
+            SPIN,
+            ("period_us = 1000", "period_us = 100"),
+            ("deadline_budget_us = 500", "deadline_budget_us = 50"),
+            ("spin_us = 50", "spin_us = 60"),
+        ])
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("half of period_us (100)"), "{e}");
+        let e = edited(&[SPIN, ("trigger = \"timer\"", "trigger = \"sensor\"")])
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("timing.wake") && e.contains("trigger"), "{e}");
+        let e = edited(&[("wake = \"sleep\"", "wake = \"spin\"")])
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("sleep_spin"), "{e}");
     }
 
     #[test]

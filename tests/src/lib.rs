@@ -188,6 +188,49 @@ pub fn default_scenario_with_arm(dir: &Path, arm: &str) -> PathBuf {
     path
 }
 
+/// Runs the default scenario, made [`tolerant_of_host_stalls`] and then edited (each `(from,
+/// to)` replaced once, every `from` required), with `armloop run --duration duration_s` into
+/// `dir/<name>/` (its scenario beside it as `dir/<name>.toml`); asserts the run succeeded and
+/// returns its run folder.
+pub fn run_default_tolerant(
+    dir: &Path,
+    name: &str,
+    edits: &[(&str, &str)],
+    duration_s: u32,
+) -> PathBuf {
+    let mut text = tolerant_of_host_stalls(
+        &std::fs::read_to_string(workspace_root().join("scenarios/default.toml"))
+            .expect("cannot read scenarios/default.toml"),
+        false,
+    );
+    for (from, to) in edits {
+        assert!(
+            text.contains(from),
+            "scenarios/default.toml has no `{from}`"
+        );
+        text = text.replacen(from, to, 1);
+    }
+    let scenario = dir.join(format!("{name}.toml"));
+    std::fs::write(&scenario, text).expect("cannot write the scenario");
+    let run = dir.join(name);
+    let out = armloop(&[
+        "run",
+        "--scenario",
+        scenario.to_str().unwrap(),
+        "--duration",
+        &duration_s.to_string(),
+        "--out",
+        run.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "armloop run ({name}) failed:\n{}\n{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    run
+}
+
 /// Edits a copy of the default scenario so that the test host's stalls cannot end the run with a
 /// fault of their own, and a fault-injection test sees only the fault it injects: the sensor
 /// stale limit 1 s, the command timeout 1 s (unless `keep_command_timeout`, for a test of that

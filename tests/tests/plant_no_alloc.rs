@@ -5,38 +5,20 @@
 //! the few that iceoryx2's sensor-event notifier makes when the controller's listener attaches
 //! (sensor trigger only; reported apart, and bounded here so that a per-tick allocation fails).
 
-use armloop_tests::{armloop, num, read_json, scratch, serial, tolerant_of_host_stalls};
+use armloop_tests::{num, read_json, run_default_tolerant, scratch, serial};
 
 /// A short run of the default scenario with `trigger`; the plant report.
 fn plant_report(name: &str, trigger: &str) -> serde_json::Value {
-    let dir = scratch(name);
-    let text =
-        std::fs::read_to_string(armloop_tests::workspace_root().join("scenarios/default.toml"))
-            .expect("cannot read scenarios/default.toml");
-    let text = tolerant_of_host_stalls(&text, false)
-        .replacen(
-            "trigger = \"timer\"",
-            &format!("trigger = \"{trigger}\""),
-            1,
-        )
-        .replacen("arm_name = \"arm0\"", &format!("arm_name = \"{name}\""), 1);
-    let scenario = dir.join("scenario.toml");
-    std::fs::write(&scenario, text).expect("cannot write the scenario");
-    let run_dir = dir.join("run");
-    let out = armloop(&[
+    let trigger_line = format!("trigger = \"{trigger}\"");
+    let arm_line = format!("arm_name = \"{name}\"");
+    let run_dir = run_default_tolerant(
+        &scratch(name),
         "run",
-        "--scenario",
-        scenario.to_str().unwrap(),
-        "--duration",
-        "2",
-        "--out",
-        run_dir.to_str().unwrap(),
-    ]);
-    assert!(
-        out.status.success(),
-        "armloop run failed:\n{}\n{}",
-        String::from_utf8_lossy(&out.stdout),
-        String::from_utf8_lossy(&out.stderr)
+        &[
+            ("trigger = \"timer\"", &trigger_line),
+            ("arm_name = \"arm0\"", &arm_line),
+        ],
+        2,
     );
     read_json(&run_dir.join("plant-report.json"))
 }

@@ -198,6 +198,10 @@ pub fn run_lockstep(
             allocations_in_loop: 0,
             pool_allocations_in_loop: 0,
             pool_high_water: 0,
+            // Nothing timed offline (a measured share would break bit-for-bit repeats), and
+            // no wake-up: the simulated clock jumps to each release.
+            loop_cpu_share: 0.0,
+            wake: String::new(),
             host: HostFacts::read(),
         },
         safety: SafetySummary {

@@ -136,6 +136,12 @@ pub struct RtSection {
     pub kernel_preempt: String,
     pub allocations_in_loop: u64,
     pub pool_allocations_in_loop: u64,
+    /// The controller loop thread's CPU time over its wall time (fraction of one core).
+    #[serde(default)]
+    pub loop_cpu_share: f64,
+    /// How the controller's loop waited for its releases: "sleep" or "sleep_spin <µs> us".
+    #[serde(default)]
+    pub wake: String,
     pub degraded: Vec<String>,
     pub plant_policy: Option<String>,
 }
@@ -240,6 +246,8 @@ pub fn build(
             kernel_preempt: c.rt.obtained.kernel_preempt.clone(),
             allocations_in_loop: c.rt.allocations_in_loop,
             pool_allocations_in_loop: c.rt.pool_allocations_in_loop,
+            loop_cpu_share: c.rt.loop_cpu_share,
+            wake: c.rt.wake.clone(),
             degraded: c.rt.obtained.degraded.clone(),
             plant_policy: p.map(|p| p.rt.policy.clone()),
         },
@@ -310,6 +318,13 @@ pub fn render(s: &Summary, dir: &str) -> String {
         s.rt.allocations_in_loop,
         s.rt.pool_allocations_in_loop
     );
+    if !s.rt.wake.is_empty() {
+        out += &format!(
+            "  loop CPU           {:.1} % of a core (wake: {})\n",
+            100.0 * s.rt.loop_cpu_share,
+            s.rt.wake
+        );
+    }
     for d in &s.rt.degraded {
         out += &format!("  DEGRADED           {d}\n");
     }

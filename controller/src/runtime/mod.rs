@@ -227,6 +227,8 @@ fn report(
             allocations_in_loop: end.allocations_in_loop,
             pool_allocations_in_loop: end.pool_allocations_in_loop,
             pool_high_water: end.pool_high_water,
+            loop_cpu_share: end.loop_cpu_share,
+            wake: wake_label(&scenario.timing),
             host: d.host.clone(),
         },
         safety: SafetySummary {
@@ -239,6 +241,14 @@ fn report(
         },
         provenance: Some(crate::report::provenance_of(file)),
     })
+}
+
+/// `rt.wake` of a report: "sleep", or "sleep_spin 50 us".
+fn wake_label(t: &scenarios::TimingConfig) -> String {
+    match t.wake {
+        scenarios::WakeMode::Sleep => t.wake.as_str().to_string(),
+        scenarios::WakeMode::SleepSpin => format!("{} {} us", t.wake.as_str(), t.spin_us),
+    }
 }
 
 /// What the periodic report (service mode) knows before the loop starts: the fixed parts of
@@ -283,6 +293,8 @@ fn live_static(
                 allocations_in_loop: 0,
                 pool_allocations_in_loop: 0,
                 pool_high_water: 0,
+                loop_cpu_share: 0.0,
+                wake: wake_label(&scenario.timing),
                 host: d.host.clone(),
             },
             safety: SafetySummary {

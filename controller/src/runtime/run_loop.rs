@@ -7,7 +7,7 @@ use super::setup::Daemon;
 use crate::cycle::ControllerCycle;
 use crate::service::ServiceLoop;
 use armloop_rt::alloc_guard::{prefault_pool, rt_alloc_stats, RtSection};
-use armloop_rt::{Clock, TerminationFlag};
+use armloop_rt::{thread_cpu_ns, Clock, TerminationFlag};
 use ipc_types::command_flags;
 
 /// What the loop counted.
@@ -28,6 +28,9 @@ pub(crate) struct LoopEnd {
     pub pool_allocations_in_loop: u64,
     /// The pool's high-water mark.
     pub pool_high_water: u64,
+    /// The loop thread's CPU time over the loop's wall time (fraction of one core): what the
+    /// loop costs its CPU, a sleep-then-spin wake-up's margin included.
+    pub loop_cpu_share: f64,
 }
 
 /// Runs `cycle` for up to `total_cycles` releases, until `stop` or a fault that reached the
@@ -48,6 +51,7 @@ pub(crate) fn run_loop(
     let mut command_frames_lost = 0u64;
     prefault_pool();
     let allocations_before = rt_alloc_stats();
+    let (cpu_before, wall_before) = (thread_cpu_ns(), d.clock.now_ns());
     let reason = {
         let _rt = RtSection::enter();
         loop {
@@ -157,6 +161,8 @@ pub(crate) fn run_loop(
         }
     };
     let after = rt_alloc_stats();
+    let wall_ns = d.clock.now_ns().saturating_sub(wall_before);
+    let loop_cpu_share = thread_cpu_ns().saturating_sub(cpu_before) as f64 / wall_ns.max(1) as f64;
     LoopEnd {
         reason,
         sequence: *sequence,
@@ -166,5 +172,6 @@ pub(crate) fn run_loop(
         allocations_in_loop: after.heap - allocations_before.heap,
         pool_allocations_in_loop: after.pool - allocations_before.pool,
         pool_high_water: after.pool_high_water,
+        loop_cpu_share,
     }
 }

@@ -9,8 +9,8 @@ use crate::telemetry::{self, TelemetrySink, TelemetryWriter};
 use crate::timing::ControllerTiming;
 use crate::trigger::SensorTrigger;
 use armloop_rt::{
-    apply_rt_setup, Clock, EventLog, HostFacts, MonotonicClock, PeerWatch, RtGuard, RtReport,
-    TerminationFlag, Ticker,
+    apply_rt_setup, Clock, EventLog, HostFacts, PeerWatch, RtGuard, RtReport, TerminationFlag,
+    Ticker, WakeClock,
 };
 use ipc_types::iceoryx2::node::Node;
 use ipc_types::iceoryx2::port::publisher::Publisher;
@@ -34,7 +34,8 @@ pub(crate) struct Daemon {
     pub writer: TelemetryWriter,
     pub timing: ControllerTiming,
     pub events: EventLog,
-    pub clock: MonotonicClock,
+    /// Sleeps, or sleeps then spins, to each release (`[timing] wake`).
+    pub clock: WakeClock,
     pub ticker: Ticker,
     pub sensor_trigger: Option<SensorTrigger>,
     pub sensor_mode: bool,
@@ -122,7 +123,7 @@ pub(crate) fn set_up(
     .map_err(|e| output_error(out, e))?;
     let timing = ControllerTiming::new(scenario.timing.deadline_budget_ns())?;
     let mut events = EventLog::with_capacity(4096);
-    let mut clock = MonotonicClock;
+    let mut clock = WakeClock::sleep_then_spin(scenario.timing.spin_ns());
 
     // Wait (not real-time yet) for the plant's first frame, then align our releases to its ticks.
     let wait_start = clock.now_ns();
