@@ -34,13 +34,38 @@ pub fn bench(req: &bench::BenchRequest) -> ExitCode {
     }
 }
 
-/// `armloop doctor`: 0 when every check is OK, 1 with warnings, 2 with failures.
-pub fn doctor(clean_nodes: bool) -> ExitCode {
+/// `armloop bench --compare A.json B.json`: 0, or 2 when a file is not a readable bench.json.
+pub fn bench_compare(a: &std::path::Path, b: &std::path::Path) -> ExitCode {
+    match bench::compare::compare_files(a, b) {
+        Ok(text) => {
+            print!("{text}");
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("armloop bench --compare: error: {e}");
+            ExitCode::from(2)
+        }
+    }
+}
+
+/// `armloop doctor [--scenario FILE]`: 0 when every check is OK, 1 with warnings, 2 with
+/// failures (or a scenario that does not load). The scenario (default: the default one) gives
+/// the priority, the CPUs and the wake-up whose budget is judged.
+pub fn doctor(clean_nodes: bool, scenario: Option<&std::path::Path>) -> ExitCode {
     if clean_nodes {
         let (cleaned, failed) = ipc_types::cleanup_dead_nodes();
         println!("armloop doctor: removed the resources of {cleaned} dead iceoryx2 node(s), {failed} could not be removed");
     }
-    let base = scenarios::Scenario::builtin(scenarios::DEFAULT_SCENARIO).ok();
+    let base = match scenario {
+        Some(path) => match scenarios::Scenario::load(path) {
+            Ok(s) => Some(s),
+            Err(e) => {
+                eprintln!("armloop doctor: {e}");
+                return ExitCode::from(2);
+            }
+        },
+        None => scenarios::Scenario::builtin(scenarios::DEFAULT_SCENARIO).ok(),
+    };
     let priority = base
         .as_ref()
         .and_then(|s| s.rt.controller.fifo_priority)
@@ -54,7 +79,13 @@ pub fn doctor(clean_nodes: bool) -> ExitCode {
                 .collect()
         })
         .unwrap_or_default();
-    let checks = doctor::run_checks(priority, &cpus);
+    let spin = base.as_ref().and_then(|s| {
+        (s.timing.spin_ns() > 0).then_some(doctor::SpinUse {
+            spin_us: s.timing.spin_us,
+            period_us: s.timing.period_us,
+        })
+    });
+    let checks = doctor::run_checks(priority, &cpus, spin);
     print!("{}", doctor::render(&checks));
     match doctor::worst(&checks) {
         doctor::Level::Ok => ExitCode::SUCCESS,

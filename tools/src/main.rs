@@ -123,6 +123,10 @@ enum Command {
         /// With --kill-plant: seconds into the window.
         #[arg(long, requires = "kill_plant")]
         at: Option<f64>,
+        /// Instead of measuring: print two bench.json files side by side (hosts, loads, every
+        /// ratio and figure with B / A).
+        #[arg(long, num_args = 2, value_names = ["A", "B"], conflicts_with = "arms")]
+        compare: Option<Vec<PathBuf>>,
     },
     /// Check what real-time operation needs on this host and say what to change.
     Doctor {
@@ -133,6 +137,10 @@ enum Command {
         /// access, FTDI latency timer.
         #[arg(long)]
         port: Option<PathBuf>,
+        /// Judge the host for this scenario's priority, CPUs and wake-up (`[timing] wake`;
+        /// default: the default scenario).
+        #[arg(long)]
+        scenario: Option<PathBuf>,
     },
     /// Calibrate a Dynamixel arm's zero_offset and direction: with torque off, move each
     /// joint by hand to q = 0 and to a second known angle (prompts on stdin); with --sweep,
@@ -346,6 +354,13 @@ fn main() -> ExitCode {
         Command::Reproduce { which, out, hil } => tools::reproduce::command(which, out, hil),
         Command::Report { dir } => tools::commands::report(&dir),
         Command::Bench {
+            compare: Some(files),
+            ..
+        } => match files.as_slice() {
+            [a, b] => tools::commands::bench_compare(a, b),
+            _ => ExitCode::from(2),
+        },
+        Command::Bench {
             period_us,
             duration,
             priority,
@@ -492,7 +507,11 @@ fn main() -> ExitCode {
         Command::Doctor {
             port: Some(port), ..
         } => tools::commands::doctor_port(&port),
-        Command::Doctor { clean_nodes, .. } => tools::commands::doctor(clean_nodes),
+        Command::Doctor {
+            clean_nodes,
+            scenario,
+            ..
+        } => tools::commands::doctor(clean_nodes, scenario.as_deref()),
         Command::Calibrate {
             scenario,
             port,

@@ -15,7 +15,7 @@ use crate::error::ToolError;
 use crate::run_dir;
 use crate::service::{ctl, down, up};
 use armloop_rt::HostFacts;
-use scenarios::{Scenario, TriggerMode};
+use scenarios::{Scenario, TriggerMode, WakeMode};
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
@@ -97,7 +97,7 @@ fn scenario(req: &ArmsRequest, name: &str) -> Result<Scenario, ToolError> {
         priority: req.priority,
         ..Default::default()
     };
-    let mut s = bench_scenario(&b, name, TriggerMode::Timer, false)?;
+    let mut s = bench_scenario(&b, name, TriggerMode::Timer, WakeMode::Sleep, false)?;
     s.name = format!("bench-arms-{name}");
     s.timing.duration_s = None;
     let l = &mut s.safety.limits;

@@ -46,6 +46,11 @@ impl Target {
 /// Timer-mode controller wake-up p99 against the floor (bare loop, cyclictest): armloop may
 /// add at most 20 % to what the host itself gives a periodic FIFO thread.
 pub const WAKEUP_P99_RATIO: Target = Target::at_most(1.2);
+/// Sleep-then-spin wake-up p99 against cyclictest's (a sleeping loop): the spin must hide
+/// most of the timer's lateness, not shave a little off it.
+pub const SPIN_WAKEUP_P99_RATIO: Target = Target::at_most(0.5);
+/// The sleep-then-spin loop's CPU share at 1 kHz, % of one core.
+pub const SPIN_CPU_PERCENT_AT_1KHZ: Target = Target::at_most(10.0);
 /// Timer-mode deadline misses, % of cycles.
 pub const DEADLINE_MISS_PERCENT: Target = Target::below(0.5);
 /// Sensor-triggered round trip p50 against a raw iceoryx2 ping-pong's p50.
@@ -96,6 +101,7 @@ fn rows_of(run: &BenchRun) -> Vec<(String, String, Percentiles)> {
     ));
     for (tag, r) in [
         ("timer", &run.timer),
+        ("timer spin", &run.timer_spin),
         ("sensor", &run.sensor),
         ("sensor 1 core", &run.sensor_one_core),
     ] {
@@ -168,9 +174,20 @@ pub fn median_rows(runs: &[BenchRun]) -> Vec<Row> {
 
 fn ratio(label: &str, per_run: Vec<f64>, unit: &'static str, target: Target) -> Ratio {
     let m = median(per_run.clone());
+    let finite = || per_run.iter().copied().filter(|v| v.is_finite());
+    let (min, max) = if finite().next().is_some() {
+        (
+            finite().fold(f64::INFINITY, f64::min),
+            finite().fold(f64::NEG_INFINITY, f64::max),
+        )
+    } else {
+        (f64::NAN, f64::NAN)
+    };
     Ratio {
         label: label.to_string(),
         median: m,
+        min,
+        max,
         per_run,
         unit,
         target: target.describe(unit),
@@ -178,8 +195,8 @@ fn ratio(label: &str, per_run: Vec<f64>, unit: &'static str, target: Target) -> 
     }
 }
 
-/// The ratios and targets, per run and as medians.
-pub fn ratios(runs: &[BenchRun]) -> Vec<Ratio> {
+/// The ratios and targets, per run and as medians, for runs at `period_us`.
+pub fn ratios(runs: &[BenchRun], period_us: u64) -> Vec<Ratio> {
     let per =
         |f: &dyn Fn(&BenchRun) -> Option<f64>| -> Vec<f64> { runs.iter().filter_map(f).collect() };
     let mut out = vec![ratio(
@@ -188,7 +205,8 @@ pub fn ratios(runs: &[BenchRun]) -> Vec<Ratio> {
         "×",
         WAKEUP_P99_RATIO,
     )];
-    if runs.iter().all(|r| r.cyclictest.is_some()) && !runs.is_empty() {
+    let with_cyclictest = runs.iter().all(|r| r.cyclictest.is_some()) && !runs.is_empty();
+    if with_cyclictest {
         out.push(ratio(
             "timer wake-up p99 / cyclictest p99",
             per(&|r| {
@@ -198,6 +216,36 @@ pub fn ratios(runs: &[BenchRun]) -> Vec<Ratio> {
             }),
             "×",
             WAKEUP_P99_RATIO,
+        ));
+    }
+    // Sleep-then-spin: held to cyclictest, or to the bare loop (also sleeping) without it.
+    out.push(if with_cyclictest {
+        ratio(
+            "timer sleep_spin wake-up p99 / cyclictest p99",
+            per(&|r| {
+                r.cyclictest
+                    .as_ref()
+                    .map(|c| r.timer_spin.wakeup_us.p99 / c.wakeup_us.p99)
+            }),
+            "×",
+            SPIN_WAKEUP_P99_RATIO,
+        )
+    } else {
+        ratio(
+            "timer sleep_spin wake-up p99 / bare-loop p99",
+            per(&|r| Some(r.timer_spin.wakeup_us.p99 / r.bare.wakeup_us.p99)),
+            "×",
+            SPIN_WAKEUP_P99_RATIO,
+        )
+    });
+    // The 10 % budget is the 1 kHz one (the issue's); at other rates the share is printed
+    // with each run (render) and kept in bench.json, not judged.
+    if period_us == 1000 {
+        out.push(ratio(
+            "timer sleep_spin loop CPU",
+            per(&|r| Some(100.0 * r.timer_spin.loop_cpu_share)),
+            "%",
+            SPIN_CPU_PERCENT_AT_1KHZ,
         ));
     }
     out.push(ratio(
@@ -272,6 +320,15 @@ pub fn ratios(runs: &[BenchRun]) -> Vec<Ratio> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_ratio_carries_its_median_and_spread() {
+        let r = ratio("x", vec![1.3, 0.9, f64::NAN, 1.1], "×", WAKEUP_P99_RATIO);
+        assert_eq!((r.median, r.min, r.max), (1.1, 0.9, 1.3));
+        assert!(r.met && r.per_run.len() == 4);
+        let none = ratio("y", vec![], "×", WAKEUP_P99_RATIO);
+        assert!(none.median.is_nan() && none.min.is_nan() && !none.met);
+    }
 
     #[test]
     fn medians_of_odd_and_even_counts() {

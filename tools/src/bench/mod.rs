@@ -1,16 +1,20 @@
 //! `armloop bench`: in one run and under the same settings, (a) the wake-up latency of a bare
 //! `clock_nanosleep` loop, (e) cyclictest when installed, (b) a raw iceoryx2 ping-pong between
-//! two processes, (c) the armloop controller and emulator in timer and in sensor-triggered mode,
-//! and (d) one step of every law; prints each figure (medians over `--runs`) and the ratios
-//! armloop / floor against the targets, and writes `bench.json`. With `--arms N`,
-//! instead, N service-mode arms at once (`arms`, writing `bench-arms.json`).
+//! two processes, (c) the armloop controller and emulator in timer mode (sleeping, and sleeping
+//! then spinning) and in sensor-triggered mode, and (d) one step of every law; prints each
+//! figure (medians over `--runs`) and the ratios armloop / floor against the targets
+//! with their spread, and writes `bench.json` with the host and the load each run saw
+//! (`compare` reads two). With `--arms N`, instead, N service-mode arms at once (`arms`,
+//! writing `bench-arms.json`).
 
 pub mod arms;
 mod arms_collect;
 mod arms_proc;
 pub mod arms_report;
 pub mod arms_stats;
+pub mod compare;
 mod figures;
+pub mod load;
 mod render;
 mod runs;
 
@@ -69,6 +73,10 @@ pub struct ArmloopRun {
     pub deadline_misses: u64,
     pub skipped_releases: u64,
     pub allocations_in_loop: u64,
+    /// The controller loop thread's CPU time over its wall time (fraction of one core).
+    pub loop_cpu_share: f64,
+    /// "sleep" or "sleep_spin <µs> us".
+    pub wake: String,
     pub failure: Option<String>,
 }
 
@@ -82,11 +90,15 @@ pub struct BenchRun {
     /// Both ends on the controller's CPU.
     pub pingpong_one_core: PingPongRun,
     pub timer: ArmloopRun,
+    /// Timer trigger, sleep-then-spin wake-up with the default margin.
+    pub timer_spin: ArmloopRun,
     /// Sensor trigger, controller and plant on their own CPUs (the scenario's placement).
     pub sensor: ArmloopRun,
     /// Sensor trigger, the plant pinned to the controller's CPU.
     pub sensor_one_core: ArmloopRun,
     pub steps: Vec<StepTiming>,
+    /// What else the host was doing meanwhile.
+    pub load: load::LoadSeen,
 }
 
 /// One printed line of figures (µs), the median over the runs.
@@ -108,7 +120,10 @@ pub struct Ratio {
     pub label: String,
     /// Median over the runs.
     pub median: f64,
-    /// Each run's value.
+    /// The spread of the runs: the smallest and the largest value (NaN without runs).
+    pub min: f64,
+    pub max: f64,
+    /// Each run's value, in run order.
     pub per_run: Vec<f64>,
     pub unit: &'static str,
     pub target: String,
@@ -124,6 +139,9 @@ pub struct BenchReport {
     pub runs: u32,
     pub host: HostFacts,
     pub rt_obtained: String,
+    /// /proc/sys/kernel/sched_rt_runtime_us during the bench (-1: throttling off): the FIFO
+    /// budget per second a sleep-then-spin loop spends from.
+    pub sched_rt_runtime_us: Option<i64>,
     pub cyclictest: Option<String>,
     pub medians: Vec<Row>,
     pub ratios: Vec<Ratio>,
@@ -200,11 +218,14 @@ pub fn run(req: &BenchRequest) -> Result<(PathBuf, BenchReport), ToolError> {
         runs: each.len() as u32,
         host: HostFacts::read(),
         rt_obtained,
+        sched_rt_runtime_us: std::fs::read_to_string("/proc/sys/kernel/sched_rt_runtime_us")
+            .ok()
+            .and_then(|t| t.trim().parse().ok()),
         cyclictest: each
             .first()
             .and_then(|r| r.cyclictest.as_ref().map(|c| c.command.clone())),
         medians: median_rows(&each),
-        ratios: ratios(&each),
+        ratios: ratios(&each, req.period_us),
         each_run: each,
     };
     let text = serde_json::to_string_pretty(&report).map_err(|e| ToolError::File {

@@ -9,30 +9,33 @@ use crate::launcher::{self, RunRequest};
 use crate::pingpong::{self, PingPongRun};
 use crate::run_dir;
 use armloop_rt::{RtRequest, TerminationFlag};
-use scenarios::{Scenario, TriggerMode};
+use scenarios::{Scenario, TriggerMode, WakeMode};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 
 /// The bench's scenario: the default one on its own arm name, at the bench's period,
-/// duration, priority and trigger.
+/// duration, priority, trigger and wake-up (a sleep-then-spin one with the default margin).
 pub fn bench_scenario(
     req: &BenchRequest,
     arm_name: &str,
     trigger: TriggerMode,
+    wake: WakeMode,
     one_core: bool,
 ) -> Result<Scenario, ToolError> {
     let mut s = Scenario::builtin(scenarios::DEFAULT_SCENARIO)?;
-    s.name = format!("bench-{}", trigger.as_str());
+    s.name = format!("bench-{}-{}", trigger.as_str(), wake.as_str());
     s.description = format!(
-        "armloop bench: the default scenario at {} µs, {} trigger",
+        "armloop bench: the default scenario at {} µs, {} trigger, {} wake-up",
         req.period_us,
-        trigger.as_str()
+        trigger.as_str(),
+        wake.as_str()
     );
     s.arm_name = arm_name.to_string();
     s.timing.period_us = req.period_us;
     s.timing.duration_s = Some(req.duration_s as f64);
     s.timing.deadline_budget_us = None;
     s.timing.trigger = trigger;
+    s.timing.wake = wake;
     // The controller one above the plant in every mode. Giving the plant (the initiator in
     // sensor mode) the higher priority, as the raw ping-pong's ping has, lets the plant preempt
     // the controller right after each command: it bought no round trip and cost the
@@ -59,18 +62,19 @@ fn run_armloop(
     req: &BenchRequest,
     dir: &Path,
     arm: &str,
-    trigger: TriggerMode,
+    (trigger, wake): (TriggerMode, WakeMode),
     one_core: bool,
 ) -> Result<ArmloopRun, ToolError> {
-    let s = bench_scenario(req, arm, trigger, one_core)?;
+    let s = bench_scenario(req, arm, trigger, wake, one_core)?;
     std::fs::create_dir_all(dir).map_err(|e| ToolError::File {
         file: dir.display().to_string(),
         reason: e.to_string(),
     })?;
     let text = format!(
-        "# armloop bench scenario: the default scenario at {} µs, {} trigger{}, {} s, FIFO {}.\n# Sensor stale limit and command timeout: the 100 ms defaults (they ride out vCPU stalls);\n# the deadline watchdog counts misses but does not latch (the bench reports them).\n{}",
+        "# armloop bench scenario: the default scenario at {} µs, {} trigger, {} wake-up{}, {} s, FIFO {}.\n# Sensor stale limit and command timeout: the 100 ms defaults (they ride out vCPU stalls);\n# the deadline watchdog counts misses but does not latch (the bench reports them).\n{}",
         req.period_us,
         trigger.as_str(),
+        wake.as_str(),
         if one_core { ", plant on the controller's CPU" } else { "" },
         req.duration_s,
         req.priority,
@@ -102,6 +106,8 @@ fn run_armloop(
         deadline_misses: t.deadline_misses,
         skipped_releases: t.skipped_releases,
         allocations_in_loop: sum.rt.allocations_in_loop,
+        loop_cpu_share: sum.rt.loop_cpu_share,
+        wake: sum.rt.wake.clone(),
         failure: outcome.failure,
     })
 }
@@ -195,6 +201,7 @@ pub(super) fn run_once(
     let period_ns = req.period_us * 1_000;
     let duration_ns = req.duration_s * 1_000_000_000;
     let pid = std::process::id();
+    let probe = super::load::LoadProbe::start();
 
     eprintln!(
         "armloop bench: run {}/{}: (a) bare loop, {} s",
@@ -248,43 +255,48 @@ pub(super) fn run_once(
     let pingpong_one_core =
         run_pingpong(req, &format!("bench-p1-{pid}-{k}"), ctl_cpu, ctl_cpu, stop)?;
 
-    eprintln!(
-        "armloop bench: run {}/{}: (c) armloop, timer trigger, {} s",
-        k + 1,
-        req.runs,
-        req.duration_s
-    );
-    let timer = run_armloop(
-        req,
-        &dir.join(format!("run{k}-timer")),
-        &format!("bench-t-{pid}-{k}"),
-        TriggerMode::Timer,
+    let armloop_case =
+        |what: &str, tag: &str, short: &str, mode: (TriggerMode, WakeMode), one_core: bool| {
+            eprintln!(
+                "armloop bench: run {}/{}: (c) armloop, {what}, {} s",
+                k + 1,
+                req.runs,
+                req.duration_s
+            );
+            run_armloop(
+                req,
+                &dir.join(format!("run{k}-{tag}")),
+                &format!("bench-{short}-{pid}-{k}"),
+                mode,
+                one_core,
+            )
+        };
+    let timer = armloop_case(
+        "timer trigger",
+        "timer",
+        "t",
+        (TriggerMode::Timer, WakeMode::Sleep),
         false,
     )?;
-    eprintln!(
-        "armloop bench: run {}/{}: (c) armloop, sensor trigger, {} s",
-        k + 1,
-        req.runs,
-        req.duration_s
-    );
-    let sensor = run_armloop(
-        req,
-        &dir.join(format!("run{k}-sensor")),
-        &format!("bench-s-{pid}-{k}"),
-        TriggerMode::Sensor,
+    let timer_spin = armloop_case(
+        "timer trigger, sleep-then-spin wake-up",
+        "timer-spin",
+        "ts",
+        (TriggerMode::Timer, WakeMode::SleepSpin),
         false,
     )?;
-    eprintln!(
-        "armloop bench: run {}/{}: (c) armloop, sensor trigger on one core, {} s",
-        k + 1,
-        req.runs,
-        req.duration_s
-    );
-    let sensor_one_core = run_armloop(
-        req,
-        &dir.join(format!("run{k}-sensor-1core")),
-        &format!("bench-s1-{pid}-{k}"),
-        TriggerMode::Sensor,
+    let sensor = armloop_case(
+        "sensor trigger",
+        "sensor",
+        "s",
+        (TriggerMode::Sensor, WakeMode::Sleep),
+        false,
+    )?;
+    let sensor_one_core = armloop_case(
+        "sensor trigger on one core",
+        "sensor-1core",
+        "s1",
+        (TriggerMode::Sensor, WakeMode::Sleep),
         true,
     )?;
 
@@ -304,9 +316,11 @@ pub(super) fn run_once(
         pingpong,
         pingpong_one_core,
         timer,
+        timer_spin,
         sensor,
         sensor_one_core,
         steps,
+        load: probe.finish(),
     })
 }
 
@@ -321,7 +335,22 @@ mod tests {
                 period_us,
                 ..BenchRequest::default()
             };
-            let s = bench_scenario(&req, "bench-test", TriggerMode::Sensor, true).unwrap();
+            let s = bench_scenario(
+                &req,
+                "bench-test",
+                TriggerMode::Sensor,
+                WakeMode::Sleep,
+                true,
+            )
+            .unwrap();
+            bench_scenario(
+                &req,
+                "bench-test",
+                TriggerMode::Timer,
+                WakeMode::SleepSpin,
+                false,
+            )
+            .expect("the default spin margin is valid at every bench period");
             assert_eq!(s.rt.plant.cpu, s.rt.controller.cpu);
             assert_eq!(s.timing.period_us, period_us);
             assert_eq!(s.timing.trigger, TriggerMode::Sensor);

@@ -89,26 +89,61 @@ pub fn judge_preempt(model: &str) -> Check {
     }
 }
 
-/// Judges `/proc/sys/kernel/sched_rt_runtime_us`.
-pub fn judge_rt_runtime(text: &str) -> Check {
+/// A sleep-then-spin wake-up's use of its CPU: `spin_us` of every `period_us` at FIFO.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct SpinUse {
+    pub spin_us: u64,
+    pub period_us: u64,
+}
+
+impl SpinUse {
+    /// The spin's share of its CPU (fraction), the cycle's own work not included.
+    pub fn share(self) -> f64 {
+        self.spin_us as f64 / self.period_us.max(1) as f64
+    }
+}
+
+/// Judges `/proc/sys/kernel/sched_rt_runtime_us` for a controller that sleeps (`spin` None) or
+/// sleeps then spins. RT throttling lets FIFO threads run that many µs of each second: a
+/// spinning loop needs its spin share plus its cycles' work inside it, with room to spare.
+pub fn judge_rt_runtime(text: &str, spin: Option<SpinUse>) -> Check {
     let name = "sched_rt_runtime_us";
+    let spin_note = spin.map_or_else(
+        || "armloop's loops sleep to absolute times".to_string(),
+        |s| {
+            format!(
+                "the controller spins {} µs of each {} µs period ({:.0} % of its CPU at FIFO)",
+                s.spin_us,
+                s.period_us,
+                100.0 * s.share()
+            )
+        },
+    );
+    // ASSUMPTION: 10 % of the CPU for the cycles' own work and everything else at FIFO.
+    let fits = |budget_us: i64| spin.map_or(0.0, SpinUse::share) + 0.10 <= budget_us as f64 * 1e-6;
     match text.trim().parse::<i64>() {
         Ok(-1) => check(
             name,
             Level::Warn,
-            "-1: real-time throttling off; a runaway SCHED_FIFO thread can hang its CPU",
-            "`sysctl -w kernel.sched_rt_runtime_us=950000` (armloop never spins, it needs no more)",
+            format!("-1: real-time throttling off; a runaway SCHED_FIFO thread can hang its CPU ({spin_note})"),
+            "`sysctl -w kernel.sched_rt_runtime_us=950000` (armloop needs no more: a sleep_spin wake-up spins at most half a period)",
         ),
-        Ok(v) if v >= 900_000 => check(
+        Ok(v) if v >= 900_000 && fits(v) => check(
             name,
             Level::Ok,
-            format!("{v} of 1000000 µs: a FIFO thread that spins is paused {} ms each second; armloop's loops sleep to absolute times, so this never bites", (1_000_000 - v) / 1000),
+            format!("{v} of 1000000 µs: a FIFO thread that spins is paused {} ms each second; {spin_note}, inside that budget", (1_000_000 - v) / 1000),
             "",
+        ),
+        Ok(v) if !fits(v) => check(
+            name,
+            Level::Warn,
+            format!("{v} of 1000000 µs: {spin_note}; with the cycles' own work that leaves too little of the FIFO budget, and throttling would stop the loop for {} ms each second", (1_000_000 - v) / 1000),
+            "a smaller [timing] spin_us, or `sysctl -w kernel.sched_rt_runtime_us=950000`",
         ),
         Ok(v) => check(
             name,
             Level::Warn,
-            format!("{v} of 1000000 µs: real-time threads are throttled for {} ms each second", (1_000_000 - v) / 1000),
+            format!("{v} of 1000000 µs: real-time threads are throttled for {} ms each second ({spin_note})", (1_000_000 - v) / 1000),
             "`sysctl -w kernel.sched_rt_runtime_us=950000`",
         ),
         Err(_) => check(name, Level::Warn, format!("unreadable ({:?})", text.trim()), "check /proc/sys/kernel/sched_rt_runtime_us"),
@@ -350,10 +385,34 @@ Max realtime timeout      unlimited            unlimited            us        \n
 
     #[test]
     fn rt_runtime_values_are_judged() {
-        assert_eq!(judge_rt_runtime("950000\n").level, Level::Ok);
-        assert_eq!(judge_rt_runtime("-1").level, Level::Warn);
-        assert_eq!(judge_rt_runtime("500000").level, Level::Warn);
-        assert_eq!(judge_rt_runtime("garbage").level, Level::Warn);
+        assert_eq!(judge_rt_runtime("950000\n", None).level, Level::Ok);
+        assert_eq!(judge_rt_runtime("-1", None).level, Level::Warn);
+        assert_eq!(judge_rt_runtime("500000", None).level, Level::Warn);
+        assert_eq!(judge_rt_runtime("garbage", None).level, Level::Warn);
+    }
+
+    #[test]
+    fn a_spinning_loop_is_judged_against_the_fifo_budget() {
+        let at_1khz = SpinUse {
+            spin_us: 50,
+            period_us: 1000,
+        };
+        let c = judge_rt_runtime("950000", Some(at_1khz));
+        assert_eq!(c.level, Level::Ok);
+        assert!(
+            c.found.contains("spins 50 µs of each 1000 µs period (5 %"),
+            "{}",
+            c.found
+        );
+        // Half of every 100 µs period plus the cycles' work does not fit in 55 %.
+        let at_10khz = SpinUse {
+            spin_us: 50,
+            period_us: 100,
+        };
+        let c = judge_rt_runtime("550000", Some(at_10khz));
+        assert_eq!(c.level, Level::Warn);
+        assert!(c.fix.contains("spin_us"), "{}", c.fix);
+        assert_eq!(judge_rt_runtime("950000", Some(at_10khz)).level, Level::Ok);
     }
 
     #[test]

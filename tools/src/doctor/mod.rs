@@ -87,8 +87,9 @@ fn read(path: &str) -> String {
     std::fs::read_to_string(path).unwrap_or_default()
 }
 
-/// Runs every check on this host for a controller at `priority` pinned with the plant to `cpus`.
-pub fn run_checks(priority: u8, cpus: &[usize]) -> Vec<Check> {
+/// Runs every check on this host for a controller at `priority` pinned with the plant to
+/// `cpus`, waking by sleep or (`spin`) by sleep-then-spin.
+pub fn run_checks(priority: u8, cpus: &[usize], spin: Option<SpinUse>) -> Vec<Check> {
     // SAFETY: geteuid has no preconditions.
     let root = unsafe { libc::geteuid() } == 0;
     let limits = read("/proc/self/limits");
@@ -140,9 +141,10 @@ pub fn run_checks(priority: u8, cpus: &[usize]) -> Vec<Check> {
             ),
         },
     );
-    out.push(judge_rt_runtime(&read(
-        "/proc/sys/kernel/sched_rt_runtime_us",
-    )));
+    out.push(judge_rt_runtime(
+        &read("/proc/sys/kernel/sched_rt_runtime_us"),
+        spin,
+    ));
     out.push(judge_shm(shm_free_bytes()));
     let online = std::thread::available_parallelism()
         .map(|n| n.get())
