@@ -3,7 +3,8 @@
 //! through a terminal emulator, checks the state and the law against the arm's own status
 //! frame and the shown q1 and q2 against a telemetry frame it reads itself, presses `s` and sees the
 //! **plant** brake (the drive-state bits of its sensor frames), then `q`: the monitor exits 0
-//! with the terminal restored (alternate screen left, raw mode off).
+//! with the terminal restored (alternate screen left, raw mode off). A second test ends it
+//! with SIGTERM instead: the same exit and the same restored terminal.
 
 mod monitor_common;
 
@@ -104,21 +105,28 @@ fn monitor_in_a_pty_shows_the_arm_and_its_stop_key_brakes_the_plant() {
     );
     mon.press("q");
     assert_eq!(mon.wait_exit(), 0, "the monitor did not exit 0 on q");
-    // Give the reader thread the monitor's last bytes: wait until it saw the alternate screen
-    // left (or fail after the timeout).
-    let start = Instant::now();
-    while mon.on_alternate_screen() {
-        assert!(
-            start.elapsed() < TIMEOUT,
-            "the monitor left the alternate screen on (raw bytes end {:?})",
-            String::from_utf8_lossy(&mon.output()[mon.output().len().saturating_sub(200)..])
-        );
-        std::thread::sleep(std::time::Duration::from_millis(20));
-    }
-    let t = mon.termios();
+    mon.assert_restored("after q");
+}
+
+/// `kill PID` (SIGTERM, what a service manager or a closing session sends) ends the monitor as
+/// `q` does: exit 0 and the terminal restored. With the signal's default action it died raw
+/// and on the alternate screen, leaving the user's shell unusable.
+#[test]
+fn sigterm_ends_the_monitor_with_the_terminal_restored() {
+    let _serial = serial();
+    let _up = up("monitor_tui_sigterm");
+    // The arm as `up` leaves it: parked, braked (README "The safe start").
+    let mut mon = PtyMonitor::spawn(&[ARM]);
+    mon.wait_for("state braked", |rows| {
+        (word_after(rows, "state ")? == "braked").then_some(())
+    });
     assert!(
-        t.c_lflag & libc::ICANON != 0 && t.c_lflag & libc::ECHO != 0,
-        "raw mode still on after the monitor exited: c_lflag {:#o}",
-        t.c_lflag
+        mon.on_alternate_screen(),
+        "the monitor drew on the main screen"
     );
+    // SAFETY: kill with the pid of our own child, which has not been waited for yet.
+    let rc = unsafe { libc::kill(mon.child.id() as libc::pid_t, libc::SIGTERM) };
+    assert_eq!(rc, 0, "kill: {}", std::io::Error::last_os_error());
+    assert_eq!(mon.wait_exit(), 0, "the monitor did not exit 0 on SIGTERM");
+    mon.assert_restored("after SIGTERM");
 }

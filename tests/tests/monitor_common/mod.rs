@@ -318,6 +318,28 @@ impl PtyMonitor {
         }
     }
 
+    /// Asserts the terminal is as the monitor found it once it has exited: the alternate
+    /// screen left (waiting for the reader thread to see the last bytes, up to TIMEOUT) and raw
+    /// mode off (canonical input and echo back on).
+    pub fn assert_restored(&self, how: &str) {
+        let start = Instant::now();
+        while self.on_alternate_screen() {
+            let out = self.output();
+            assert!(
+                start.elapsed() < TIMEOUT,
+                "{how}: the monitor left the alternate screen on (raw bytes end {:?})",
+                String::from_utf8_lossy(&out[out.len().saturating_sub(200)..])
+            );
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        let t = self.termios();
+        assert!(
+            t.c_lflag & libc::ICANON != 0 && t.c_lflag & libc::ECHO != 0,
+            "{how}: raw mode still on after the monitor exited: c_lflag {:#o}",
+            t.c_lflag
+        );
+    }
+
     /// Waits for the monitor to exit; its exit code.
     pub fn wait_exit(&mut self) -> i32 {
         let start = Instant::now();

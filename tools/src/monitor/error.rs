@@ -29,4 +29,7 @@ pub enum MonitorError {
     /// An iceoryx2 node or service could not be opened.
     #[error(transparent)]
     Ipc(#[from] ipc_types::IpcError),
+    /// The SIGTERM/SIGINT handlers could not be installed.
+    #[error(transparent)]
+    Signals(#[from] armloop_rt::RtError),
 }

@@ -1,6 +1,6 @@
 //! The interactive monitor's loop: the terminal set up (raw mode, alternate screen) and
-//! restored however it ends (quit, error or panic), frames drained every few ms, the screen
-//! drawn ten times a second, keys read.
+//! restored however it ends (quit, SIGTERM or SIGINT, error or panic), frames drained every
+//! few ms, the screen drawn ten times a second, keys read.
 
 use super::app::{Action, App, Key};
 use super::error::MonitorError;
@@ -37,7 +37,16 @@ fn key_of(code: KeyCode, modifiers: KeyModifiers) -> Option<Key> {
     })
 }
 
-/// Runs the monitor of `arm` (or of every live arm) of `source` until `q`.
+/// Whether a terminal event is waiting (up to [`POLL`]). A signal that interrupts the wait is
+/// no event: the loop then sees the termination flag, instead of ending on an error.
+fn poll_key() -> std::io::Result<bool> {
+    match event::poll(POLL) {
+        Err(e) if e.kind() == std::io::ErrorKind::Interrupted => Ok(false),
+        other => other,
+    }
+}
+
+/// Runs the monitor of `arm` (or of every live arm) of `source` until `q`, SIGTERM or SIGINT.
 pub fn run(mut source: Source, arm: Option<&str>) -> Result<(), MonitorError> {
     // Refuse before the terminal is taken over, so the error reads as a normal line.
     let only = match arm {
@@ -49,17 +58,24 @@ pub fn run(mut source: Source, arm: Option<&str>) -> Result<(), MonitorError> {
     };
     let mut app = App::new(source, only.as_deref());
     app.discover();
+    // `kill` (or a service manager) ends the monitor like `q`: with the signal's default
+    // action the process would die with the terminal still raw and on the alternate screen.
+    // (Ctrl-C in raw mode is a key, read below, not a signal.)
+    let stop = armloop_rt::install_termination_flag()?;
     let mut terminal = ratatui::try_init()?;
     let _restore = Restore;
     let mut last_draw: Option<Instant> = None;
     let mut last_discovery = Instant::now();
     loop {
+        if stop.is_raised() {
+            break;
+        }
         app.drain();
         if last_draw.is_none_or(|t| t.elapsed() >= DRAW_EVERY) {
             terminal.draw(|f| super::draw::draw(f, &mut app))?;
             last_draw = Some(Instant::now());
         }
-        if event::poll(POLL)? {
+        if poll_key()? {
             match event::read()? {
                 Event::Key(k) if k.kind == KeyEventKind::Press => {
                     if let Some(key) = key_of(k.code, k.modifiers) {
@@ -84,7 +100,8 @@ pub fn run(mut source: Source, arm: Option<&str>) -> Result<(), MonitorError> {
     Ok(())
 }
 
-/// `armloop monitor [ARM]`: exit 0 on `q`, 1 with one line on stderr on an error.
+/// `armloop monitor [ARM]`: exit 0 on `q`, SIGTERM or SIGINT, 1 with one line on stderr on
+/// an error.
 pub fn command(source: Source, arm: Option<&str>) -> std::process::ExitCode {
     match run(source, arm) {
         Ok(()) => std::process::ExitCode::SUCCESS,
