@@ -64,6 +64,10 @@ pub enum NameError {
     /// An arm name outside `ipc_types::ARM_NAME_RULE`.
     #[error("arm name `{name}` cannot be a key-expression chunk: it must be {rule}", rule = ipc_types::ARM_NAME_RULE)]
     Arm { name: String },
+    /// A TLS certificate's common name (the requester's name in a control key) outside
+    /// [`HOST_NAME_RULE`].
+    #[error("certificate common name `{name}` cannot be a key-expression chunk: it must be {rule} (issue the certificate with such a CN)", rule = HOST_NAME_RULE)]
+    CommonName { name: String },
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -31,7 +31,7 @@ pub fn control_key(host: &str, arm: &str, cn: &str) -> Result<String, NameError>
     validate_host(host)?;
     validate_arm(arm)?;
     if !host_name_ok(cn) {
-        return Err(NameError::Host {
+        return Err(NameError::CommonName {
             name: cn.to_string(),
         });
     }
@@ -177,7 +177,12 @@ mod tests {
         assert_eq!(k, "armloop/hosta/arm1/control/operator1");
         assert_eq!(requester(&k), Some("operator1"));
         assert_eq!(requester("armloop/hosta/arm1/status"), None);
-        assert!(control_key("hosta", "arm1", "a*b").is_err());
+        assert_eq!(
+            control_key("hosta", "arm1", "a*b"),
+            Err(NameError::CommonName {
+                name: "a*b".to_string()
+            })
+        );
         assert!(control_key("hosta", "arm1", "").is_err());
     }
 

@@ -5,7 +5,7 @@
 use super::error::FleetError;
 use super::session;
 use super::tls::{common_name, TlsFiles};
-use crate::bridge::encoding::{decode_json, encode_json, JSON_VERSION};
+use crate::bridge::encoding::{decode_json, encode_json, NameError, JSON_VERSION};
 use crate::bridge::remote::{control_key, WireAnswer, WireRequest};
 use crate::service::ctl::Answer;
 use std::time::Duration;
@@ -50,9 +50,15 @@ pub fn request(r: &RemoteRequest) -> Result<Answer, FleetError> {
         reason: "a remote request names HOST/ARM".to_string(),
     })?;
     let cn = common_name(&tls.cert)?;
-    let key = control_key(host, arm, &cn).map_err(|e| FleetError::BadArm {
-        given: r.target.to_string(),
-        reason: e.to_string(),
+    let key = control_key(host, arm, &cn).map_err(|e| match e {
+        NameError::CommonName { .. } => FleetError::Tls {
+            file: tls.cert.display().to_string(),
+            reason: e.to_string(),
+        },
+        NameError::Host { .. } | NameError::Arm { .. } => FleetError::BadArm {
+            given: r.target.to_string(),
+            reason: e.to_string(),
+        },
     })?;
     let doc = WireRequest {
         version: JSON_VERSION,
