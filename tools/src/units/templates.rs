@@ -121,75 +121,82 @@ StartLimitBurst=3
     )
 }
 
-/// `armloop-plant@.service`: the emulated arm, restarted on failure.
-pub fn plant_unit(c: &Common) -> String {
+/// One daemon's template unit: the shared `[Unit]` and `[Service]` lines around its own
+/// `ExecStart=` (the binary `exe` with `args`, the run folder last) and its own `tail` lines.
+fn daemon_unit(c: &Common, description: &str, exe: &str, args: &str, tail: &str) -> String {
     format!(
         "\
 {unit}
 [Service]
-ExecStart={exe} run --scenario {scenario} --out /var/lib/armloop/%i
-{service}# A plant that died is brought back; it starts braked (waiting for its first ENABLE).
-Restart=on-failure
-RestartSec={RESTART_SEC}s
-TimeoutStartSec=30s
-
+ExecStart={exe} {args} --scenario {scenario} --out /var/lib/armloop/%i
+{service}{tail}
 [Install]
 WantedBy=multi-user.target
 ",
-        unit = unit_common("armloop plant emulator", c),
-        exe = bin(c, "plant-emulator"),
+        unit = unit_common(description, c),
+        exe = bin(c, exe),
         scenario = scenario_path(c),
         service = service_common(c),
     )
 }
 
+/// `armloop-plant@.service`: the emulated arm, restarted on failure.
+pub fn plant_unit(c: &Common) -> String {
+    daemon_unit(
+        c,
+        "armloop plant emulator",
+        "plant-emulator",
+        "run",
+        &format!(
+            "\
+# A plant that died is brought back; it starts braked (waiting for its first ENABLE).
+Restart=on-failure
+RestartSec={RESTART_SEC}s
+TimeoutStartSec=30s
+"
+        ),
+    )
+}
+
 /// `armloop-driver@.service`: `hw-driver run` of a real arm, restarted on failure.
 pub fn driver_unit(c: &Common) -> String {
-    format!(
-        "\
-{unit}
-[Service]
-ExecStart={exe} run --scenario {scenario} --out /var/lib/armloop/%i
-{service}# The serial adapter (/dev/ttyUSB*) belongs to group dialout.
+    daemon_unit(
+        c,
+        "armloop hardware driver",
+        "hw-driver",
+        "run",
+        &format!(
+            "\
+# The serial adapter (/dev/ttyUSB*) belongs to group dialout.
 SupplementaryGroups=dialout
 # A driver that failed is brought back; the servos start torque-off (braked).
 Restart=on-failure
 RestartSec={RESTART_SEC}s
 TimeoutStartSec=60s
-
-[Install]
-WantedBy=multi-user.target
-",
-        unit = unit_common("armloop hardware driver", c),
-        exe = bin(c, "hw-driver"),
-        scenario = scenario_path(c),
-        service = service_common(c),
+"
+        ),
     )
 }
 
 /// `armloop-controller@.service`: the service-mode controller. Bound to its arm's plant or
 /// driver by the per-arm drop-in ([`controller_dropin`]).
 pub fn controller_unit(c: &Common) -> String {
-    format!(
-        "\
-{unit}
-[Service]
-ExecStart={exe} --service --scenario {scenario} --out /var/lib/armloop/%i
-{service}# A crashed or watchdog-killed controller comes back parked (every command BRAKE): the
+    daemon_unit(
+        c,
+        "armloop controller (service mode)",
+        "controller",
+        "--service",
+        &format!(
+            "\
+# A crashed or watchdog-killed controller comes back parked (every command BRAKE): the
 # restart moves nothing, and a brake the plant latched still needs `armloop ctl <arm> rearm`.
 # A latched fault does not end the controller, so Restart= never clears one.
 Restart=on-failure
 RestartSec={RESTART_SEC}s
 # It waits up to the scenario's start_timeout_s for the plant's first frame before READY=1.
 TimeoutStartSec=60s
-
-[Install]
-WantedBy=multi-user.target
-",
-        unit = unit_common("armloop controller (service mode)", c),
-        exe = bin(c, "controller"),
-        scenario = scenario_path(c),
-        service = service_common(c),
+"
+        ),
     )
 }
 
