@@ -1,25 +1,31 @@
 #!/usr/bin/env bash
 # bridge-load.sh: issue 14's "the bridge cannot slow the loop". Alternating runs of one arm
 # (`armloop run --duration SECONDS`: the default scenario at 1 kHz under the arm name `zbl`,
-# in a private iceoryx2 root), A without and B with `armloop bridge --telemetry-hz all`
-# subscribed to its telemetry and a remote view pulling that telemetry through zenoh
-# (`armloop monitor --zenoh ... --once --json` in a loop, on this host), PAIRS pairs (A B A B
-# ...). Prints each run's controller wake-up p99 (summary.json) and the median and spread
-# (min..max) of both sets, then one more run with the bridge killed (-9) half-way: its frames
-# lost, deadline misses and events. Every run folder stays under OUT.
+# in a private iceoryx2 root), ROUNDS rounds of three runs (A B K A B K ...):
+#   A  without a bridge;
+#   B  with `armloop bridge --telemetry-hz all` subscribed to its telemetry and a remote view
+#      pulling that telemetry through zenoh (`armloop monitor --zenoh ... --once --json` in a
+#      loop, on this host);
+#   K  as B, with the bridge killed (-9) half-way through the run.
+# Prints every run's controller wake-up p99, deadline misses, frames lost and safety events
+# (summary.json), then for each kind the median and spread (min..max) of p99 and misses, and
+# the verdicts: B's and K's median p99 inside A's spread, K's median misses inside A's spread,
+# no frame lost and no event in B or K. Exit 0 when every verdict holds, 1 when one does not.
+# Every run folder stays under OUT (runs.tsv: one line per run).
 #
-# Usage: tools/measure/bridge-load.sh [PAIRS=5] [SECONDS=20] [OUT=runs/bridge-load-<UTC>]
-#        (as root, for SCHED_FIFO and mlockall; nothing else should run meanwhile)
+# Usage: tools/measure/bridge-load.sh [ROUNDS=5] [SECONDS=20] [OUT=runs/bridge-load-<UTC>]
+#        (as root, for SCHED_FIFO and mlockall; nothing else should run meanwhile;
+#        SKIP_BUILD=1 uses the release binaries as they are)
 set -euo pipefail
 cd "$(dirname "$0")/../.."
-pairs=${1:-5}
+rounds=${1:-5}
 secs=${2:-20}
 out=${3:-runs/bridge-load-$(date -u +%Y%m%dT%H%M%SZ)}
 arm=zbl
 port=17447
 endpoint=tcp/127.0.0.1:$port
 export ARMLOOP_IPC_ROOT=/tmp/armloop-bl/
-cargo build --release --quiet --bins
+[[ -n ${SKIP_BUILD:-} ]] || cargo build --release --quiet --bins
 bin=target/release/armloop
 mkdir -p "$out"
 sed "s/^arm_name = \"arm0\"/arm_name = \"$arm\"/" scenarios/default.toml >"$out/scenario.toml"
@@ -51,50 +57,80 @@ start_bridge() { # $1: log file
     viewer_pid=$!
 }
 
-p99() { # $1: run folder
-    python3 -c 'import json,sys; s=json.load(open(sys.argv[1]+"/summary.json")); print(s["timing"]["wakeup_latency_us"]["p99"])' "$1"
+record() { # $1: kind, $2: round, $3: run folder; appends one line to runs.tsv and prints it
+    python3 - "$@" "$out/runs.tsv" <<'PY'
+import json, sys
+kind, rnd, folder, tsv = sys.argv[1:5]
+s = json.load(open(folder + "/summary.json"))
+ev = s["safety"]["events"]
+row = [kind, rnd, f"{s['timing']['wakeup_latency_us']['p99']:.1f}",
+       str(s["timing"]["deadline_misses"]), str(s["ipc"]["frames_lost"]), str(len(ev)),
+       ",".join(e["kind"] for e in ev) or "-"]
+open(tsv, "a").write("\t".join(row) + "\n")
+print(f"{kind:8s} {rnd:>2s}: wake-up p99 {row[2]:>7s} us, deadline misses {row[3]:>4s}, "
+      f"frames lost {row[4]}, events {row[5]} {row[6] if ev else ''}")
+PY
 }
 
 run() { # $1: run folder
     "$bin" run --scenario "$out/scenario.toml" --duration "$secs" --out "$1" >"$1.txt" 2>&1 || true
 }
 
-: >"$out/p99.tsv"
-for ((i = 1; i <= pairs; i++)); do
+: >"$out/runs.tsv"
+half=$(awk -v s="$secs" 'BEGIN { print s / 2 }')
+for ((i = 1; i <= rounds; i++)); do
     run "$out/a$i"
-    echo -e "without\t$i\t$(p99 "$out/a$i")" | tee -a "$out/p99.tsv"
+    record without "$i" "$out/a$i"
+
     start_bridge "$out/b$i-bridge.log"
     run "$out/b$i"
     stop_bridge
-    echo -e "with\t$i\t$(p99 "$out/b$i")" | tee -a "$out/p99.tsv"
+    record with "$i" "$out/b$i"
+
+    # The bridge killed half-way through the run.
+    start_bridge "$out/k$i-bridge.log"
+    run "$out/k$i" &
+    run_pid=$!
+    sleep "$half"
+    kill -KILL "$bridge_pid"
+    wait "$bridge_pid" 2>/dev/null || true
+    bridge_pid=""
+    wait "$run_pid"
+    stop_bridge
+    record killed "$i" "$out/k$i"
 done
 
-python3 - "$out/p99.tsv" <<'PY'
+rc=0
+python3 - "$out/runs.tsv" <<'PY' || rc=$?
 import statistics, sys
-rows = [l.split("\t") for l in open(sys.argv[1]) if l.strip()]
-for kind in ("without", "with"):
-    v = sorted(float(r[2]) for r in rows if r[0] == kind)
-    print(f"{kind:8s} bridge: wake-up p99 median {statistics.median(v):.1f} us, "
-          f"spread {v[0]:.1f}..{v[-1]:.1f} us over {len(v)} runs: {', '.join(f'{x:.1f}' for x in v)}")
-PY
-
-# The bridge killed half-way through a run.
-start_bridge "$out/kill-bridge.log"
-run "$out/kill" &
-run_pid=$!
-sleep "$(awk -v s="$secs" 'BEGIN { print s / 2 }')"
-kill -KILL "$bridge_pid"
-wait "$bridge_pid" 2>/dev/null || true
-bridge_pid=""
-wait "$run_pid"
-stop_bridge
-python3 - "$out/kill" <<'PY'
-import json, sys
-s = json.load(open(sys.argv[1] + "/summary.json"))
-ev = s["safety"]["events"]
-print(f"bridge killed -9 half-way: frames lost {s['ipc']['frames_lost']}, "
-      f"deadline misses {s['timing']['deadline_misses']}, wake-up p99 "
-      f"{s['timing']['wakeup_latency_us']['p99']:.1f} us, events {len(ev)}"
-      + (": " + ", ".join(e["kind"] for e in ev) if ev else ""))
+rows = [l.rstrip("\n").split("\t") for l in open(sys.argv[1]) if l.strip()]
+def col(kind, i):
+    return sorted(float(r[i]) for r in rows if r[0] == kind)
+stats = {}
+for kind in ("without", "with", "killed"):
+    p, m = col(kind, 2), col(kind, 3)
+    stats[kind] = (p, m)
+    print(f"{kind:8s} bridge: wake-up p99 median {statistics.median(p):.1f} us, "
+          f"spread {p[0]:.1f}..{p[-1]:.1f} us; deadline misses median {statistics.median(m):g}, "
+          f"spread {m[0]:g}..{m[-1]:g}; over {len(p)} runs")
+a_p, a_m = stats["without"]
+ok = True
+def verdict(holds, text):
+    global ok
+    ok &= holds
+    print(("PASS " if holds else "FAIL ") + text)
+for kind in ("with", "killed"):
+    med = statistics.median(stats[kind][0])
+    verdict(a_p[0] <= med <= a_p[-1],
+            f"{kind}: median wake-up p99 {med:.1f} us inside the runs without ({a_p[0]:.1f}..{a_p[-1]:.1f})")
+med = statistics.median(stats["killed"][1])
+verdict(a_m[0] <= med <= a_m[-1],
+        f"killed: median deadline misses {med:g} inside the runs without ({a_m[0]:g}..{a_m[-1]:g})")
+for kind in ("with", "killed"):
+    lost = sum(int(r[4]) for r in rows if r[0] == kind)
+    events = sum(int(r[5]) for r in rows if r[0] == kind)
+    verdict(lost == 0 and events == 0, f"{kind}: {lost} frames lost, {events} safety events")
+sys.exit(0 if ok else 1)
 PY
 echo "bridge-load.sh: runs in $out"
+exit "$rc"

@@ -7,7 +7,7 @@
 # (ARMLOOP_IPC_ROOT, default /tmp/armloop-ipc/) or /tmp/iceoryx2. Prints the figures and
 # writes chaos.json into the output folder. The logic is `armloop chaos` (tools/src/chaos/).
 #
-# Usage: tools/measure/chaos.sh [N=200] [--seed S=1] [--out DIR]
+# Usage: [SKIP_BUILD=1] tools/measure/chaos.sh [N=200] [--seed S=1] [--out DIR]
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 runs=200
@@ -15,5 +15,5 @@ if [[ $# -gt 0 && $1 != --* ]]; then
     runs=$1
     shift
 fi
-cargo build --release --quiet --bins
+[[ -n ${SKIP_BUILD:-} ]] || cargo build --release --quiet --bins
 exec target/release/armloop chaos --runs "$runs" "$@"

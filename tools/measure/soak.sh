@@ -6,7 +6,7 @@
 # re-armed; README, Soak) and stops stress-ng on every exit. Prints where the report is; the
 # exit code is the soak's (0: every verdict passed, 1: one failed, 2: it could not run).
 #
-# Usage: tools/measure/soak.sh DURATION [armloop soak flags: --out DIR --window 10m ...]
+# Usage: [SKIP_BUILD=1] tools/measure/soak.sh DURATION [armloop soak flags: --out DIR --window 10m ...]
 #        e.g. tools/measure/soak.sh 1h        (as root, for SCHED_FIFO and mlockall)
 set -euo pipefail
 cd "$(dirname "$0")/../.."
@@ -25,7 +25,7 @@ if ! command -v stress-ng >/dev/null; then
         exit 2
     fi
 fi
-cargo build --release --quiet --bins
+[[ -n ${SKIP_BUILD:-} ]] || cargo build --release --quiet --bins
 out=""
 for ((i = 1; i <= $#; i++)); do
     if [[ ${!i} == --out ]]; then
