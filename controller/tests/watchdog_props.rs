@@ -111,14 +111,22 @@ proptest! {
         for (k, s) in steps.iter().enumerate() {
             let now = k as u64 * 1_000_000;
             w.on_deadline(s.skipped, s.late, now, &mut events);
-            let missed = s.late || s.skipped > 0;
-            misses_in_a_row = if missed { misses_in_a_row + 1 } else { 0 };
-            window.push_back(missed);
-            if window.len() > DEADLINE_WINDOW { window.pop_front(); }
-            if misses_in_a_row >= DEADLINE_IN_A_ROW
-                || window.iter().filter(|m| **m).count() > DEADLINE_IN_WINDOW
-            {
-                deadline_latched = true;
+            // The budget is in releases of the period (controller/src/deadline.rs): the
+            // releases skipped before this cycle are missed, then the cycle's own release is
+            // missed when it was late; an on-time cycle after skipped releases ends the run.
+            // (The oracle once counted a cycle with skipped releases as one miss without its
+            // on-time release: it called late / 1 skipped then on time / late "3 in a row";
+            // in releases that is a run of 2 (late, skipped), an on-time release, then 1.)
+            let releases = std::iter::repeat_n(true, s.skipped as usize).chain([s.late]);
+            for missed in releases {
+                misses_in_a_row = if missed { misses_in_a_row + 1 } else { 0 };
+                window.push_back(missed);
+                if window.len() > DEADLINE_WINDOW { window.pop_front(); }
+                if misses_in_a_row >= DEADLINE_IN_A_ROW
+                    || window.iter().filter(|m| **m).count() > DEADLINE_IN_WINDOW
+                {
+                    deadline_latched = true;
+                }
             }
             let frame = match s.frame_kind {
                 0 => None,
