@@ -12,6 +12,7 @@ use std::sync::OnceLock;
 use armloop_testenv::target_dir;
 
 pub mod service;
+pub mod stall_witness;
 pub use armloop_testenv::workspace_root;
 
 /// Builds the workspace's binaries (`armloop`, `controller`, `plant-emulator`, `hw-driver`) in
