@@ -2,6 +2,8 @@
 //! the end of a run, and every other process that used a noticeable share of a CPU in between
 //! (from /proc), so that a `bench.json` from another host or another hour can be judged.
 
+use super::arms_proc::{parse_stat_ticks, ticks_per_s};
+use super::arms_stats::cpu_pct;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
@@ -50,15 +52,14 @@ impl LoadProbe {
     /// Reads /proc again and says what ran in between.
     pub fn finish(self) -> LoadSeen {
         let wall_s = self.started.elapsed().as_secs_f64().max(1e-3);
-        // SAFETY: sysconf has no preconditions.
-        let hz = unsafe { libc::sysconf(libc::_SC_CLK_TCK) }.max(1) as f64;
+        let hz = ticks_per_s();
         let me = std::process::id();
         let mut busy: Vec<BusyProcess> = process_ticks()
             .into_iter()
             .filter(|(pid, _)| *pid != me)
             .filter_map(|(pid, (name, end))| {
                 let (_, start) = self.ticks.get(&pid)?;
-                let cpu_percent = 100.0 * end.saturating_sub(*start) as f64 / hz / wall_s;
+                let cpu_percent = cpu_pct(*start, end, hz, wall_s)?;
                 (cpu_percent >= BUSY_PERCENT).then_some(BusyProcess {
                     pid,
                     name,
@@ -102,16 +103,12 @@ fn process_ticks() -> BTreeMap<u32, (String, u64)> {
 }
 
 /// `comm` and utime + stime of a /proc/<pid>/stat line. The name is in parentheses and may
-/// itself hold spaces and parentheses, so the fields are counted from the last `)`.
+/// itself hold spaces and parentheses; the ticks are `arms_proc::parse_stat_ticks`'s.
 pub fn parse_stat(stat: &str) -> Option<(String, u64)> {
     let open = stat.find('(')?;
     let close = stat.rfind(')')?;
     let name = stat.get(open + 1..close)?.to_string();
-    // After ") ": state(3) ppid(4) ... utime(14) stime(15): indices 11 and 12 from here.
-    let fields: Vec<&str> = stat.get(close + 1..)?.split_whitespace().collect();
-    let utime: u64 = fields.get(11)?.parse().ok()?;
-    let stime: u64 = fields.get(12)?.parse().ok()?;
-    Some((name, utime + stime))
+    Some((name, parse_stat_ticks(stat)?))
 }
 
 #[cfg(test)]
