@@ -11,6 +11,7 @@ use std::sync::OnceLock;
 
 use armloop_testenv::target_dir;
 
+pub mod exit_witness;
 pub mod service;
 pub mod stall_witness;
 pub use armloop_testenv::workspace_root;

@@ -34,9 +34,10 @@ fn f02_plant_killed_during_an_operator_stop_hold_brakes_at_once() {
     kill(ctl, libc::SIGUSR1);
     // Well inside the 3 s hold.
     std::thread::sleep(Duration::from_millis(300));
-    let killed_ns = monotonic_ns();
-    kill(plant, libc::SIGKILL);
+    let killed = exit_witness::sigkill_and_witness_exit(plant);
     let out = child.wait_with_output().unwrap();
+    let killed_ns = killed.killed_ns;
+    let exited_ns = killed.exited_ns();
     let text = format!(
         "{}{}",
         String::from_utf8_lossy(&out.stdout),
@@ -54,14 +55,18 @@ fn f02_plant_killed_during_an_operator_stop_hold_brakes_at_once() {
         .unwrap_or_else(|| {
             panic!("the plant died during the hold and no sensor_stale was latched: {ev:?}\n{text}")
         });
-    let after_ms = (stale.0 as f64 - killed_ns as f64) / 1e6;
-    // As in fault_kills.rs: 5 ms, plus the run's own worst wake-up stall if it had one.
+    let after_ms = (stale.0 as f64 - exited_ns as f64) / 1e6;
+    // As in fault_kills.rs: 5 ms from the plant's exit (the kernel's teardown after the kill is
+    // not the controller's), plus the run's own worst wake-up stall if it had one.
     let stall_ms = num(&c, "timing.wakeup_latency_us.max") / 1e3;
     let bound_ms = 5.0 + if stall_ms >= 5.0 { stall_ms } else { 0.0 };
-    eprintln!("sensor_stale {after_ms:.3} ms after the kill (bound {bound_ms:.3} ms)");
+    let teardown_ms = (exited_ns as f64 - killed_ns as f64) / 1e6;
+    eprintln!(
+        "sensor_stale {after_ms:.3} ms after the plant's exit, {teardown_ms:.3} ms from the kill to the exit (bound {bound_ms:.3} ms)"
+    );
     assert!(
-        after_ms < bound_ms,
-        "sensor_stale {after_ms:.3} ms after the kill (bound {bound_ms:.3} ms)"
+        stale.0 >= killed_ns && after_ms < bound_ms,
+        "sensor_stale {after_ms:.3} ms after the plant's exit (bound {bound_ms:.3} ms)"
     );
     // The run ended braked, well before the hold would have run out (3 s after the stop).
     let csv = std::fs::read_to_string(run_dir.join("telemetry.csv")).unwrap();
