@@ -125,7 +125,7 @@ fn run(args: RunArgs, plan: InjectionPlan) -> Result<(), PlantError> {
         period_ns,
         command_timeout_ns: scenario.plant.command_timeout_ns(),
         invalid_command_limit: INVALID_COMMAND_LIMIT,
-        rt: scenario.rt.plant.clone(),
+        rt: scenario.rt.plant_request(&armloop_rt::allowed_cpus()),
         max_ticks,
     };
     let opts = DriverOptions {

@@ -15,6 +15,7 @@ mod fault;
 mod histogram;
 mod hlog_read;
 mod host;
+mod housekeeping;
 mod interval_log;
 pub mod notify;
 mod panic_guard;
@@ -34,6 +35,9 @@ pub use fault::{DriveEvent, EventKind, EventSource, Fault, GuidanceEvent};
 pub use histogram::{LatencyHistogram, Percentiles, MAX_TRACKABLE_NS};
 pub use hlog_read::{read_hlog, HlogData, IntervalSummary};
 pub use host::{kernel_preempt_model, HostFacts};
+pub use housekeeping::{
+    allowed_cpus, enter_housekeeping_cpus, housekeeping_cpus, MAX_HOUSEKEEPING_CPU,
+};
 pub use interval_log::{hlog_file_name, HlogOutput, IntervalRecorder, DEFAULT_INTERVAL_NS};
 pub use panic_guard::{install_panic_guard, panic_message, panicked};
 pub use peer_watch::PeerWatch;

@@ -6,7 +6,7 @@
 //! A death is never lost to a change of peer: naming a new pid in the same tick as the old
 //! one died still reports the old one's death once (the drive must brake for it, and the new
 //! peer must re-arm). The watcher thread makes itself non-real-time as it starts (SCHED_OTHER,
-//! every CPU), whatever thread spawned it: it must never compete with the loop it serves.
+//! the housekeeping CPUs), whatever thread spawned it: it must never compete with the loop it serves.
 
 use std::sync::atomic::{AtomicBool, AtomicU32, Ordering};
 use std::sync::Arc;
@@ -73,8 +73,9 @@ impl Drop for PeerWatch {
     }
 }
 
-/// SCHED_OTHER on every configured CPU: a thread inherits its spawner's policy and affinity,
-/// and the daemons spawn this one from their SCHED_FIFO loop thread pinned to the loop's CPU.
+/// SCHED_OTHER on the housekeeping CPUs (every CPU if the process has not set them): a thread
+/// inherits its spawner's policy and affinity, and the daemons may spawn this one from their
+/// SCHED_FIFO loop thread pinned to the loop's CPU.
 /// At nice -20 where allowed (root): still no real-time class, so it can never delay the
 /// loop, but the fair scheduler wakes it promptly when the pidfd fires on a loaded host
 /// (at nice 0 the death reached the loop 6.2-6.5 ms after a SIGKILL in 2 runs of
@@ -84,21 +85,14 @@ impl Drop for PeerWatch {
 /// a failure leaves nice 0, or the inherited setting (the watcher mostly sleeps in poll, so
 /// even then it takes the loop's CPU only for microseconds).
 fn make_this_thread_non_real_time() {
-    // SAFETY: plain sched_* calls on the calling thread (tid 0) with valid arguments; the
-    // cpu_set_t is zeroed then filled with CPU_SET below its size.
+    // SAFETY: plain sched_* calls on the calling thread (tid 0) with valid arguments.
     unsafe {
         let param = libc::sched_param { sched_priority: 0 };
         let _ = libc::sched_setscheduler(0, libc::SCHED_OTHER, &param);
         // PRIO_PROCESS with 0 is the calling thread on Linux (nice is per thread).
         let _ = libc::setpriority(libc::PRIO_PROCESS, 0, -20);
-        let mut set: libc::cpu_set_t = std::mem::zeroed();
-        let n = libc::sysconf(libc::_SC_NPROCESSORS_CONF).max(1) as usize;
-        for cpu in 0..n.min(libc::CPU_SETSIZE as usize) {
-            libc::CPU_SET(cpu, &mut set);
-        }
-        // The kernel intersects this with the process's cpuset (cgroup) if it has one.
-        let _ = libc::sched_setaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &set);
     }
+    crate::enter_housekeeping_cpus();
 }
 
 fn alive(pid: u32) -> bool {

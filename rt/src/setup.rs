@@ -16,6 +16,11 @@ pub struct RtRequest {
     pub lock_memory: bool,
     /// Hold /dev/cpu_dma_latency open at 0 µs while running (as cyclictest does).
     pub hold_cpu_dma_latency: bool,
+    /// CPUs for the process's other (non-real-time) threads (see `housekeeping`). Absent in a
+    /// scenario: resolved by the scenario layer before the set-up (the CPUs no loop is pinned
+    /// to); absent here: the other threads stay where they are.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub housekeeping_cpus: Option<Vec<usize>>,
 }
 
 /// What the process actually obtained. Goes into every report.
@@ -31,6 +36,9 @@ pub struct RtReport {
     pub memory_locked: bool,
     /// Whether /dev/cpu_dma_latency is held at 0.
     pub cpu_dma_latency_held: bool,
+    /// The CPUs the process's other threads were moved to (empty: left where they were).
+    #[serde(default)]
+    pub housekeeping_cpus: Vec<usize>,
     /// The kernel's preemption model (see [`crate::kernel_preempt_model`]).
     pub kernel_preempt: String,
     /// One line per refused step: what was refused and why; empty when fully real-time.
@@ -119,6 +127,20 @@ pub fn apply_rt_setup(who: &str, req: &RtRequest) -> (RtGuard, RtReport) {
         None => None,
     };
 
+    // After the pinning: the calling thread is the loop, every other one is housekeeping.
+    let housekeeping_cpus = match &req.housekeeping_cpus {
+        Some(cpus) => match crate::housekeeping::place_other_threads(cpus) {
+            Ok(_) => cpus.clone(),
+            Err(e) => {
+                note(format!(
+                    "moving the non-real-time threads to CPUs {cpus:?} refused ({e}); they may run on the loop's CPU"
+                ));
+                Vec::new()
+            }
+        },
+        None => Vec::new(),
+    };
+
     let memory_locked = req.lock_memory
         && match lock_memory() {
             Ok(()) => true,
@@ -150,6 +172,7 @@ pub fn apply_rt_setup(who: &str, req: &RtRequest) -> (RtGuard, RtReport) {
         cpu,
         memory_locked,
         cpu_dma_latency_held: dma.is_some(),
+        housekeeping_cpus,
         kernel_preempt: crate::host::kernel_preempt_model(),
         degraded,
     };

@@ -206,12 +206,56 @@ impl Default for RtSection {
     }
 }
 
+impl RtSection {
+    /// The controller's request, its `housekeeping_cpus` resolved against `allowed` (the CPUs
+    /// the process may use, [`armloop_rt::allowed_cpus`]) when the scenario leaves it out.
+    pub fn controller_request(&self, allowed: &[usize]) -> RtRequest {
+        self.resolved(&self.controller, allowed)
+    }
+
+    /// The plant's (or driver's) request, resolved as [`RtSection::controller_request`].
+    pub fn plant_request(&self, allowed: &[usize]) -> RtRequest {
+        self.resolved(&self.plant, allowed)
+    }
+
+    fn resolved(&self, req: &RtRequest, allowed: &[usize]) -> RtRequest {
+        let mut req = req.clone();
+        if req.housekeeping_cpus.is_none() {
+            req.housekeeping_cpus = self.default_housekeeping_cpus(allowed);
+        }
+        req
+    }
+
+    /// Where both daemons' non-real-time threads go by default: the allowed CPUs no loop is
+    /// pinned to; when the two loops take every CPU (a 2-CPU host), every CPU but the
+    /// controller's, whose wake-up is the one held to the deadline; `None` (leave them where
+    /// they are) when that leaves nothing either, or nothing is known of the host.
+    pub fn default_housekeeping_cpus(&self, allowed: &[usize]) -> Option<Vec<usize>> {
+        let loops = [self.controller.cpu, self.plant.cpu];
+        let free: Vec<usize> = allowed
+            .iter()
+            .copied()
+            .filter(|c| !loops.contains(&Some(*c)))
+            .collect();
+        if !free.is_empty() {
+            return Some(free);
+        }
+        let not_controller: Vec<usize> = allowed
+            .iter()
+            .copied()
+            .filter(|c| self.controller.cpu != Some(*c))
+            .collect();
+        (!not_controller.is_empty()).then_some(not_controller)
+    }
+}
+
 fn default_controller_rt() -> RtRequest {
     RtRequest {
         fifo_priority: Some(80),
         cpu: Some(1),
         lock_memory: true,
         hold_cpu_dma_latency: true,
+        housekeeping_cpus: None,
     }
 }
 fn default_plant_rt() -> RtRequest {
@@ -220,6 +264,7 @@ fn default_plant_rt() -> RtRequest {
         cpu: Some(0),
         lock_memory: true,
         hold_cpu_dma_latency: true,
+        housekeeping_cpus: None,
     }
 }
 

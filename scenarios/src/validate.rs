@@ -150,6 +150,25 @@ impl Scenario {
                     ));
                 }
             }
+            if let Some(cpus) = &rt.housekeeping_cpus {
+                let mut sorted = cpus.clone();
+                sorted.sort_unstable();
+                sorted.dedup();
+                if cpus.is_empty()
+                    || sorted.len() != cpus.len()
+                    || cpus.iter().any(|&c| c > armloop_rt::MAX_HOUSEKEEPING_CPU)
+                {
+                    return Err(invalid(
+                        file,
+                        &format!("{who}.housekeeping_cpus"),
+                        format!("{cpus:?}"),
+                        &format!(
+                            "a non-empty list of distinct CPU numbers 0..={} (or no key: the CPUs no loop is pinned to)",
+                            armloop_rt::MAX_HOUSEKEEPING_CPU
+                        ),
+                    ));
+                }
+            }
         }
         Ok(())
     }
@@ -314,6 +333,44 @@ mod tests {
             text = text.replacen(from, to, 1);
         }
         Scenario::from_toml_str(&text, "bad.toml", Path::new("."))
+    }
+
+    #[test]
+    fn housekeeping_cpus_default_to_the_cpus_no_loop_uses() {
+        let s = Scenario::builtin("default").unwrap();
+        // Controller loop on CPU 1, plant on 0 (scenarios/default.toml).
+        let on = |allowed: &[usize]| s.rt.default_housekeeping_cpus(allowed);
+        assert_eq!(on(&[0, 1, 2, 3]), Some(vec![2, 3]));
+        // A 2-CPU host: everything but the controller's CPU.
+        assert_eq!(on(&[0, 1]), Some(vec![0]));
+        // Nothing but the controller's CPU: leave the helpers where they are.
+        assert_eq!(on(&[1]), None);
+        assert_eq!(on(&[]), None);
+        let ctl = s.rt.controller_request(&[0, 1, 2]);
+        assert_eq!(ctl.housekeeping_cpus, Some(vec![2]));
+        assert_eq!(
+            s.rt.plant_request(&[0, 1, 2]).housekeeping_cpus,
+            Some(vec![2])
+        );
+        // A scenario's own set wins.
+        let own = with("[rt.plant]\n", "[rt.plant]\nhousekeeping_cpus = [1, 3]\n").unwrap();
+        assert_eq!(
+            own.rt.plant_request(&[0, 1, 2]).housekeeping_cpus,
+            Some(vec![1, 3])
+        );
+    }
+
+    #[test]
+    fn bad_housekeeping_cpus_are_refused_with_the_field() {
+        for bad in ["[]", "[0, 0]", "[256]"] {
+            let e = with(
+                "[rt.controller]\n",
+                &format!("[rt.controller]\nhousekeeping_cpus = {bad}\n"),
+            )
+            .unwrap_err()
+            .to_string();
+            assert!(e.contains("rt.controller.housekeeping_cpus"), "{bad}: {e}");
+        }
     }
 
     #[test]

@@ -34,6 +34,7 @@ fn f12_the_controller_refuses_fault_injection_unless_its_plant_is_the_emulator()
                 cpu: None,
                 lock_memory: false,
                 hold_cpu_dma_latency: false,
+                housekeeping_cpus: None,
             },
             max_ticks: Some(20_000),
         };

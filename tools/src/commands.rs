@@ -127,6 +127,7 @@ pub fn pong(arm: &str, priority: u8, cpu: Option<usize>, max_s: f64) -> ExitCode
         cpu,
         lock_memory: true,
         hold_cpu_dma_latency: true,
+        housekeeping_cpus: None,
     };
     match pingpong::run_pong(arm, &rt, max_s) {
         Ok(()) => ExitCode::SUCCESS,

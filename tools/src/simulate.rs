@@ -192,6 +192,7 @@ pub fn run_lockstep(
                 cpu: None,
                 memory_locked: false,
                 cpu_dma_latency_held: false,
+                housekeeping_cpus: Vec::new(),
                 kernel_preempt: armloop_rt::kernel_preempt_model(),
                 degraded: vec!["offline lockstep run on a simulated clock: no real-time set-up, no timing measured".to_string()],
             },

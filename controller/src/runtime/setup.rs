@@ -153,7 +153,10 @@ pub(crate) fn set_up(
         }
         std::thread::sleep(std::time::Duration::from_millis(1));
     };
-    let (rt_guard, rt) = apply_rt_setup("controller", &scenario.rt.controller);
+    let (rt_guard, rt) = apply_rt_setup(
+        "controller",
+        &scenario.rt.controller_request(&armloop_rt::allowed_cpus()),
+    );
     let host = HostFacts::read();
     let phase_ns = (scenario.timing.controller_phase * period_ns as f64) as u64;
     let now = clock.now_ns();

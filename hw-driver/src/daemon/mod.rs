@@ -124,7 +124,7 @@ fn driver_config(scenario: &Scenario, role: &str, max_ticks: Option<u64>) -> Dri
         period_ns: scenario.timing.period_ns(),
         command_timeout_ns: scenario.plant.command_timeout_ns(),
         invalid_command_limit: INVALID_COMMAND_LIMIT,
-        rt: scenario.rt.plant.clone(),
+        rt: scenario.rt.plant_request(&armloop_rt::allowed_cpus()),
         max_ticks,
     }
 }

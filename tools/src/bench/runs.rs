@@ -131,6 +131,7 @@ fn rt_request(req: &BenchRequest, cpu: Option<usize>) -> RtRequest {
         cpu,
         lock_memory: true,
         hold_cpu_dma_latency: true,
+        housekeeping_cpus: None,
     }
 }
 
