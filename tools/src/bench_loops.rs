@@ -22,7 +22,19 @@ pub struct BareRun {
     pub wakeup_us: Percentiles,
     pub cycles: u64,
     pub skipped_releases: u64,
+    /// Wake-ups later than half the period, skipped releases included: the misses the bare
+    /// loop itself would have against the controller's default deadline budget (T/2), the floor
+    /// armloop's own deadline misses are held to.
+    pub late_over_half_period: u64,
     pub rt: RtReport,
+}
+
+impl BareRun {
+    /// [`BareRun::late_over_half_period`] as a share of the releases (cycles and skipped), %.
+    pub fn late_over_half_period_percent(&self) -> f64 {
+        let releases = (self.cycles + self.skipped_releases).max(1);
+        100.0 * self.late_over_half_period as f64 / releases as f64
+    }
 }
 
 /// A bare periodic loop: sleep to the release, note the wake-up latency, nothing else.
@@ -39,6 +51,7 @@ pub fn run_bare(
     let mut ticker = Ticker::new(t0, period_ns)?;
     let total = duration_ns / period_ns;
     let mut cycles = 0u64;
+    let mut late = 0u64;
     while !stop.is_raised() {
         let Some(r) = ticker.wait_next(&mut clock) else {
             continue;
@@ -46,13 +59,17 @@ pub fn run_bare(
         if r.index >= total {
             break;
         }
-        hist.record_ns(r.wakeup_latency_ns());
+        let latency_ns = r.wakeup_latency_ns();
+        hist.record_ns(latency_ns);
+        late += u64::from(latency_ns > period_ns / 2);
         cycles += 1;
     }
+    let skipped_releases = ticker.skipped_total();
     Ok(BareRun {
         wakeup_us: hist.percentiles_us(),
         cycles,
-        skipped_releases: ticker.skipped_total(),
+        skipped_releases,
+        late_over_half_period: late + skipped_releases,
         rt: rt_report,
     })
 }
@@ -198,6 +215,7 @@ mod tests {
             cpu: None,
             lock_memory: false,
             hold_cpu_dma_latency: false,
+            housekeeping_cpus: None,
         };
         let (steps, _) = time_law_steps(2_000, &rt).unwrap();
         assert!(steps.iter().any(|s| s.what == "law method1"), "{steps:?}");

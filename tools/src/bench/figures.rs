@@ -43,8 +43,10 @@ impl Target {
     }
 }
 
-/// Timer-mode controller wake-up p99 against the floor (bare loop, cyclictest): armloop may
-/// add at most 20 % to what the host itself gives a periodic FIFO thread.
+/// Timer-mode controller wake-up p99 against the bare loop's in the same run (issue 15): armloop
+/// may add at most 10 % to what the host gives a periodic FIFO thread doing nothing else.
+pub const WAKEUP_P99_TO_BARE: Target = Target::at_most(1.1);
+/// Timer-mode controller wake-up p99 against cyclictest's: at most 20 % more.
 pub const WAKEUP_P99_RATIO: Target = Target::at_most(1.2);
 /// Sleep-then-spin wake-up p99 against cyclictest's (a sleeping loop): the spin must hide
 /// most of the timer's lateness, not shave a little off it.
@@ -53,6 +55,13 @@ pub const SPIN_WAKEUP_P99_RATIO: Target = Target::at_most(0.5);
 pub const SPIN_CPU_PERCENT_AT_1KHZ: Target = Target::at_most(10.0);
 /// Timer-mode deadline misses, % of cycles.
 pub const DEADLINE_MISS_PERCENT: Target = Target::below(0.5);
+/// Timer-mode deadline misses (budget T/2) beyond the bare loop's own share of wake-ups later
+/// than T/2 in the same run, percentage points (issue 15): what the host already loses is not
+/// armloop's, anything more than 0.1 % of the cycles is.
+pub const DEADLINE_MISS_OVER_BARE_POINTS: Target = Target::at_most(0.1);
+/// Sensor-triggered round trip p99 against the raw iceoryx2 ping-pong's p99 in the same run
+/// (issue 15): the controller's cycle between the two wake-ups may add at most 20 %.
+pub const ROUND_TRIP_P99_RATIO: Target = Target::at_most(1.2);
 /// Sensor-triggered round trip p50 against a raw iceoryx2 ping-pong's p50.
 pub const ROUND_TRIP_P50_RATIO: Target = Target::at_most(2.0);
 /// Sensor-triggered round trip p99 (µs).
@@ -203,7 +212,7 @@ pub fn ratios(runs: &[BenchRun], period_us: u64) -> Vec<Ratio> {
         "timer wake-up p99 / bare-loop p99",
         per(&|r| Some(r.timer.wakeup_us.p99 / r.bare.wakeup_us.p99)),
         "×",
-        WAKEUP_P99_RATIO,
+        WAKEUP_P99_TO_BARE,
     )];
     let with_cyclictest = runs.iter().all(|r| r.cyclictest.is_some()) && !runs.is_empty();
     if with_cyclictest {
@@ -254,6 +263,15 @@ pub fn ratios(runs: &[BenchRun], period_us: u64) -> Vec<Ratio> {
         "%",
         DEADLINE_MISS_PERCENT,
     ));
+    out.push(ratio(
+        "timer deadline misses − bare loop later than T/2",
+        per(&|r| {
+            let misses = 100.0 * r.timer.deadline_misses as f64 / r.timer.cycles.max(1) as f64;
+            Some(misses - r.bare.late_over_half_period_percent())
+        }),
+        "%",
+        DEADLINE_MISS_OVER_BARE_POINTS,
+    ));
     for (tag, one) in [("2 cores", false), ("1 core", true)] {
         let pick = move |r: &BenchRun| {
             if one {
@@ -273,6 +291,15 @@ pub fn ratios(runs: &[BenchRun], period_us: u64) -> Vec<Ratio> {
             }),
             "×",
             ROUND_TRIP_P50_RATIO,
+        ));
+        out.push(ratio(
+            &format!("sensor round trip p99 / ping-pong p99, {tag}"),
+            per(&|r| {
+                let (a, b) = pick(r);
+                Some(a.p99 / b.p99)
+            }),
+            "×",
+            ROUND_TRIP_P99_RATIO,
         ));
         out.push(ratio(
             &format!("sensor round trip p99, {tag}"),
@@ -340,6 +367,9 @@ mod tests {
     #[test]
     fn targets_print_and_judge_as_the_readme_states_them() {
         assert_eq!(WAKEUP_P99_RATIO.describe("×"), "≤ 1.2");
+        assert_eq!(WAKEUP_P99_TO_BARE.describe("×"), "≤ 1.1");
+        assert_eq!(DEADLINE_MISS_OVER_BARE_POINTS.describe("%"), "≤ 0.1 %");
+        assert!(ROUND_TRIP_P99_RATIO.met(1.2) && !ROUND_TRIP_P99_RATIO.met(1.21));
         assert_eq!(DEADLINE_MISS_PERCENT.describe("%"), "< 0.5 %");
         assert_eq!(ROUND_TRIP_P99_US.describe("µs"), "< 50 µs");
         assert!(WAKEUP_P99_RATIO.met(1.2) && !WAKEUP_P99_RATIO.met(1.21));
