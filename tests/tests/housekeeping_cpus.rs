@@ -7,8 +7,11 @@ use armloop_tests::*;
 use std::process::{Command, Stdio};
 use std::time::Duration;
 
-/// (thread name, CPUs it may run on) of every thread of process `pid`.
-fn threads_of(pid: u32) -> Vec<(String, Vec<usize>)> {
+/// (thread name, CPUs it may run on) of every thread of one process.
+type Threads = Vec<(String, Vec<usize>)>;
+
+/// The [`Threads`] of process `pid`.
+fn threads_of(pid: u32) -> Threads {
     let mut out = Vec::new();
     for t in std::fs::read_dir(format!("/proc/{pid}/task"))
         .unwrap()
@@ -43,10 +46,7 @@ fn parse_cpu_list(list: &str) -> Vec<usize> {
 
 /// Runs the default scenario, edited by `edits`, for 6 s; while it runs, returns the threads
 /// of (controller, plant) after the loops have started.
-fn threads_during_run(
-    name: &str,
-    edits: &[(&str, &str)],
-) -> (Vec<(String, Vec<usize>)>, Vec<(String, Vec<usize>)>) {
+fn threads_during_run(name: &str, edits: &[(&str, &str)]) -> (Threads, Threads) {
     let dir = scratch(name);
     let mut text = tolerant_of_host_stalls(
         &std::fs::read_to_string(default_scenario_with_arm(&dir, name)).unwrap(),
