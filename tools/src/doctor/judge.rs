@@ -264,63 +264,6 @@ pub fn judge_shm(free: Option<u64>) -> Check {
     }
 }
 
-/// One DAMON monitor of the kernel (`/sys/kernel/mm/damon/admin/kdamonds/<index>`).
-#[derive(Debug, Clone, PartialEq)]
-pub struct Kdamond {
-    pub index: String,
-    /// Its `state` file: "on" or "off".
-    pub state: String,
-    /// Its contexts' `operations` ("paddr", "vaddr", "fvaddr").
-    pub operations: Vec<String>,
-}
-
-/// Judges DAMON, the kernel's data-access monitor, which some VM images run for memory
-/// reclaim: to sample accesses it clears the accessed bits of page-table entries and flushes
-/// those entries from the TLB of every CPU running a process that maps them, an IPI into the
-/// loops' CPUs while they run (README "Timing": the TLB shootdowns it causes and what it cost
-/// the wake-up here).
-pub fn judge_damon(kdamonds: &[Kdamond]) -> Check {
-    let name = "DAMON";
-    let on: Vec<&Kdamond> = kdamonds.iter().filter(|k| k.state.trim() == "on").collect();
-    if on.is_empty() {
-        return check(
-            name,
-            Level::Ok,
-            if kdamonds.is_empty() {
-                "no kdamond configured".to_string()
-            } else {
-                format!("{} kdamond(s), none running", kdamonds.len())
-            },
-            "",
-        );
-    }
-    let which: Vec<String> = on
-        .iter()
-        .map(|k| format!("kdamond {} ({})", k.index, k.operations.join(",")))
-        .collect();
-    let fix: Vec<String> = on
-        .iter()
-        .map(|k| {
-            format!(
-                "echo off > /sys/kernel/mm/damon/admin/kdamonds/{}/state",
-                k.index
-            )
-        })
-        .collect();
-    check(
-        name,
-        Level::Warn,
-        format!(
-            "{} running: its access sampling flushes TLB entries of running processes, IPIs into the loops' CPUs",
-            which.join(", ")
-        ),
-        format!(
-            "`{}` (the host's memory-reclaim policy: agree it with whoever runs the machine)",
-            fix.join("; ")
-        ),
-    )
-}
-
 /// Judges the iceoryx2 nodes of armloop found on the host.
 pub fn judge_nodes(nodes: &[ipc_types::PeerNode]) -> Check {
     let name = "iceoryx2 nodes";
@@ -470,24 +413,6 @@ Max realtime timeout      unlimited            unlimited            us        \n
         assert_eq!(c.level, Level::Warn);
         assert!(c.fix.contains("spin_us"), "{}", c.fix);
         assert_eq!(judge_rt_runtime("950000", Some(at_10khz)).level, Level::Ok);
-    }
-
-    #[test]
-    fn a_running_kdamond_is_a_warning_that_names_it() {
-        assert_eq!(judge_damon(&[]).level, Level::Ok);
-        let k = |index: &str, state: &str| Kdamond {
-            index: index.to_string(),
-            state: state.to_string(),
-            operations: vec!["paddr".to_string()],
-        };
-        assert_eq!(judge_damon(&[k("0", "off\n")]).level, Level::Ok);
-        let c = judge_damon(&[k("0", "off"), k("1", "on\n")]);
-        assert_eq!(c.level, Level::Warn);
-        assert!(c.found.contains("kdamond 1 (paddr)"), "{c:?}");
-        assert!(
-            c.fix.contains("kdamonds/1/state") && !c.fix.contains("kdamonds/0/"),
-            "{c:?}"
-        );
     }
 
     #[test]

@@ -1,6 +1,6 @@
 //! `armloop doctor`: checks what real-time operation needs on this host (SCHED_FIFO,
 //! RLIMIT_RTPRIO, RLIMIT_MEMLOCK, the kernel's preemption model, isolated CPUs,
-//! /dev/cpu_dma_latency, sched_rt_runtime_us, /dev/shm space, DAMON, stale iceoryx2 nodes) and says
+//! /dev/cpu_dma_latency, sched_rt_runtime_us, /dev/shm space, stale iceoryx2 nodes) and says
 //! what to change. Exit status 0 only when every check is OK. With `--port PORT` it checks
 //! the servo bus's serial port instead (`serial_port.rs`).
 //!
@@ -87,35 +87,6 @@ fn read(path: &str) -> String {
     std::fs::read_to_string(path).unwrap_or_default()
 }
 
-/// The kernel's DAMON monitors, from its sysfs interface (none without CONFIG_DAMON_SYSFS).
-fn kdamonds() -> Vec<Kdamond> {
-    let root = std::path::Path::new("/sys/kernel/mm/damon/admin/kdamonds");
-    let Ok(entries) = std::fs::read_dir(root) else {
-        return Vec::new();
-    };
-    let mut out: Vec<Kdamond> = entries
-        .flatten()
-        .filter(|e| e.path().join("state").is_file())
-        .map(|e| {
-            let contexts = std::fs::read_dir(e.path().join("contexts"))
-                .map(|c| {
-                    c.flatten()
-                        .filter_map(|c| std::fs::read_to_string(c.path().join("operations")).ok())
-                        .map(|o| o.trim().to_string())
-                        .collect()
-                })
-                .unwrap_or_default();
-            Kdamond {
-                index: e.file_name().to_string_lossy().into_owned(),
-                state: std::fs::read_to_string(e.path().join("state")).unwrap_or_default(),
-                operations: contexts,
-            }
-        })
-        .collect();
-    out.sort_by(|a, b| a.index.cmp(&b.index));
-    out
-}
-
 /// Runs every check on this host for a controller at `priority` pinned with the plant to
 /// `cpus`, waking by sleep or (`spin`) by sleep-then-spin.
 pub fn run_checks(priority: u8, cpus: &[usize], spin: Option<SpinUse>) -> Vec<Check> {
@@ -175,7 +146,6 @@ pub fn run_checks(priority: u8, cpus: &[usize], spin: Option<SpinUse>) -> Vec<Ch
         spin,
     ));
     out.push(judge_shm(shm_free_bytes()));
-    out.push(judge_damon(&kdamonds()));
     let online = std::thread::available_parallelism()
         .map(|n| n.get())
         .unwrap_or(1);
