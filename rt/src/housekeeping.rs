@@ -88,9 +88,9 @@ pub fn housekeeping_cpus() -> Vec<usize> {
 
 /// Stores `cpus` as the process's housekeeping set and moves every thread of the process but
 /// the calling one (the loop) onto it. Threads started later by a helper inherit it; a helper
-/// started from the loop thread calls [`enter_housekeeping_cpus`] itself. Returns how many
-/// threads were moved, or what the kernel refused.
-pub(crate) fn place_other_threads(cpus: &[usize]) -> Result<usize, String> {
+/// started from the loop thread calls [`enter_housekeeping_cpus`] itself. On a refusal, says
+/// what the kernel refused.
+pub(crate) fn place_other_threads(cpus: &[usize]) -> Result<(), String> {
     if let Some(c) = cpus.iter().find(|&&c| c > MAX_HOUSEKEEPING_CPU) {
         return Err(format!(
             "CPU {c} is above the highest supported ({MAX_HOUSEKEEPING_CPU})"
@@ -105,20 +105,19 @@ pub(crate) fn place_other_threads(cpus: &[usize]) -> Result<usize, String> {
     let me = unsafe { libc::gettid() };
     let tasks = std::fs::read_dir("/proc/self/task")
         .map_err(|e| format!("cannot list /proc/self/task: {e}"))?;
-    let mut moved = 0;
     for tid in tasks
         .flatten()
         .filter_map(|t| t.file_name().to_str()?.parse::<libc::pid_t>().ok())
         .filter(|&tid| tid != me)
     {
         match set_affinity(tid, cpus) {
-            Ok(()) => moved += 1,
+            Ok(()) => {}
             // The thread ended between the listing and now.
             Err(e) if e.raw_os_error() == Some(libc::ESRCH) => {}
             Err(e) => return Err(format!("thread {tid}: {e}")),
         }
     }
-    Ok(moved)
+    Ok(())
 }
 
 /// Places the calling helper thread on the housekeeping set, or on every CPU the process may

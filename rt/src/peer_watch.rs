@@ -6,7 +6,8 @@
 //! A death is never lost to a change of peer: naming a new pid in the same tick as the old
 //! one died still reports the old one's death once (the drive must brake for it, and the new
 //! peer must re-arm). The watcher thread makes itself non-real-time as it starts (SCHED_OTHER,
-//! the housekeeping CPUs), whatever thread spawned it: it must never compete with the loop it serves.
+//! the housekeeping CPUs), whatever thread spawned it: it must never compete with the loop it
+//! serves.
 
 use std::sync::atomic::{AtomicBool, AtomicU32, Ordering};
 use std::sync::Arc;

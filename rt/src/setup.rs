@@ -130,7 +130,7 @@ pub fn apply_rt_setup(who: &str, req: &RtRequest) -> (RtGuard, RtReport) {
     // After the pinning: the calling thread is the loop, every other one is housekeeping.
     let housekeeping_cpus = match &req.housekeeping_cpus {
         Some(cpus) => match crate::housekeeping::place_other_threads(cpus) {
-            Ok(_) => cpus.clone(),
+            Ok(()) => cpus.clone(),
             Err(e) => {
                 note(format!(
                     "moving the non-real-time threads to CPUs {cpus:?} refused ({e}); they may run on the loop's CPU"

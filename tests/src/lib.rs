@@ -190,16 +190,9 @@ pub fn default_scenario_with_arm(dir: &Path, arm: &str) -> PathBuf {
     path
 }
 
-/// Runs the default scenario, made [`tolerant_of_host_stalls`] and then edited (each `(from,
-/// to)` replaced once, every `from` required), with `armloop run --duration duration_s` into
-/// `dir/<name>/` (its scenario beside it as `dir/<name>.toml`); asserts the run succeeded and
-/// returns its run folder.
-pub fn run_default_tolerant(
-    dir: &Path,
-    name: &str,
-    edits: &[(&str, &str)],
-    duration_s: u32,
-) -> PathBuf {
+/// Writes the default scenario, made [`tolerant_of_host_stalls`] and then edited (each `(from,
+/// to)` replaced once, every `from` required), to `dir/<name>.toml` and returns its path.
+pub fn default_tolerant_scenario(dir: &Path, name: &str, edits: &[(&str, &str)]) -> PathBuf {
     let mut text = tolerant_of_host_stalls(
         &std::fs::read_to_string(workspace_root().join("scenarios/default.toml"))
             .expect("cannot read scenarios/default.toml"),
@@ -214,6 +207,19 @@ pub fn run_default_tolerant(
     }
     let scenario = dir.join(format!("{name}.toml"));
     std::fs::write(&scenario, text).expect("cannot write the scenario");
+    scenario
+}
+
+/// Runs [`default_tolerant_scenario`] with `armloop run --duration duration_s` into
+/// `dir/<name>/` (its scenario beside it as `dir/<name>.toml`); asserts the run succeeded and
+/// returns its run folder.
+pub fn run_default_tolerant(
+    dir: &Path,
+    name: &str,
+    edits: &[(&str, &str)],
+    duration_s: u32,
+) -> PathBuf {
+    let scenario = default_tolerant_scenario(dir, name, edits);
     let run = dir.join(name);
     let out = armloop(&[
         "run",

@@ -29,35 +29,17 @@ fn threads_of(pid: u32) -> Threads {
             .unwrap()
             .trim()
             .to_string();
-        out.push((comm.trim().to_string(), parse_cpu_list(&list)));
+        let cpus = tools::doctor::parse_cpu_list(&list).expect("a CPU list in /proc");
+        out.push((comm.trim().to_string(), cpus));
     }
     out
 }
 
-/// "0-2,5" → [0, 1, 2, 5].
-fn parse_cpu_list(list: &str) -> Vec<usize> {
-    list.split(',')
-        .flat_map(|part| match part.split_once('-') {
-            Some((a, b)) => (a.parse().unwrap()..=b.parse().unwrap()).collect::<Vec<usize>>(),
-            None => vec![part.parse().unwrap()],
-        })
-        .collect()
-}
-
-/// Runs the default scenario, edited by `edits`, for 6 s; while it runs, returns the threads
-/// of (controller, plant) after the loops have started.
+/// Runs the host-tolerant default scenario, edited by `edits`, for 6 s; while it runs, returns
+/// the threads of (controller, plant) after the loops have started.
 fn threads_during_run(name: &str, edits: &[(&str, &str)]) -> (Threads, Threads) {
     let dir = scratch(name);
-    let mut text = tolerant_of_host_stalls(
-        &std::fs::read_to_string(default_scenario_with_arm(&dir, name)).unwrap(),
-        false,
-    );
-    for (from, to) in edits {
-        assert!(text.contains(from), "`{from}` not in the default scenario");
-        text = text.replacen(from, to, 1);
-    }
-    let scenario = dir.join("scenario.toml");
-    std::fs::write(&scenario, text).unwrap();
+    let scenario = default_tolerant_scenario(&dir, "scenario", edits);
     let child = Command::new(bin("armloop"))
         .args(["run", "--scenario", scenario.to_str().unwrap()])
         .args([
@@ -118,15 +100,10 @@ fn assert_placed(
     }
 }
 
-/// The CPUs this test (and so the daemons it starts) may use.
-fn allowed() -> Vec<usize> {
-    armloop_rt::allowed_cpus()
-}
-
 #[test]
 fn helper_threads_stay_off_the_controllers_cpu_by_default() {
     let _s = serial();
-    let cpus = allowed();
+    let cpus = armloop_rt::allowed_cpus();
     if !(cpus.contains(&0) && cpus.contains(&1)) {
         eprintln!("skipped: the default scenario pins its loops to CPUs 0 and 1, this host allows {cpus:?}");
         return;
@@ -143,7 +120,7 @@ fn helper_threads_stay_off_the_controllers_cpu_by_default() {
 #[test]
 fn a_scenarios_housekeeping_cpus_are_obeyed() {
     let _s = serial();
-    let cpus = allowed();
+    let cpus = armloop_rt::allowed_cpus();
     if !(cpus.contains(&0) && cpus.contains(&1)) {
         eprintln!("skipped: the default scenario pins its loops to CPUs 0 and 1, this host allows {cpus:?}");
         return;
